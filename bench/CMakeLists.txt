@@ -2,3 +2,9 @@
 add_executable(integration_study integration_study.cc)
 target_link_libraries(integration_study PRIVATE haulsim::engine haulsim::io)
 haulsim_warnings(integration_study)
+
+# Per-run model build cost of a sweep against the run itself (issue: one parameter table).
+add_executable(build_cost build_cost.cc)
+target_link_libraries(build_cost PRIVATE haulsim::sweep)
+target_compile_definitions(build_cost PRIVATE HAULSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+haulsim_warnings(build_cost)

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Write a sweep file in the contract layout (DESIGN.md Sec. 7) for an analytic test
+"""Write a sweep file in the contract layout (docs/hdf5.md) for an analytic test
 function, so `haulsim stats` can be checked against known Sobol indices.
 
   /usr/bin/python3 scripts/make_test_function.py ishigami -n 4096 -o ishigami.h5

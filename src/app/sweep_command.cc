@@ -3,7 +3,7 @@
 #include <cstdio>
 #include <iostream>
 
-#include "io/csv.h"
+#include "io/input_error.h"
 #include "io/hdf5_file.h"
 #include "io/study.h"
 #include "sweep/sweep.h"

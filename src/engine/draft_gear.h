@@ -1,7 +1,7 @@
 // Wagon connection element: two friction draft gears in series plus coupler slack,
 // modelled as one force element between adjacent vehicles (Sec. 3.2 of [Wu2014]).
 //
-// Sign convention (DESIGN.md Sec. 3): deflection delta > 0 in draft (extension),
+// Sign convention (docs/model.md): deflection delta > 0 in draft (extension),
 // force F > 0 in tension. Each side (draft, buff) has its own characteristic.
 //
 // Two models:

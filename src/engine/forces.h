@@ -1,4 +1,4 @@
-// Vehicle forces other than the couplers (DESIGN.md Sec. 4; [Wu2014] Sec. 3.1, and
+// Vehicle forces other than the couplers (docs/model.md; [Wu2014] Sec. 3.1, and
 // the Chinese traction-calculation practice behind its case study).
 #pragma once
 

@@ -1,4 +1,4 @@
-// Time integration of the train (DESIGN.md Sec. 4, "Integration"; measurements in
+// Time integration of the train (docs/integration.md; measurements in
 // docs/integration.md). The state is y = (x, v); the energy work integrals of Eq. (7)
 // are integrated alongside with the same scheme.
 //

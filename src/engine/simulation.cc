@@ -152,7 +152,7 @@ double PotentialEnergy(const TrainModel& m, const std::vector<double>& x) {
 
 namespace {
 
-// Stick test for vehicles at rest (Sec. 4 of DESIGN.md): a vehicle at rest stays at
+// Stick test for vehicles at rest (docs/model.md, stick/slip): a vehicle at rest stays at
 // rest while the net driving force is within what its starting resistance holds.
 // Vehicles whose velocity crossed zero in the last step and that would be held are
 // brought to rest; their remaining kinetic energy was taken by the resistance.

@@ -4,19 +4,14 @@
 #pragma once
 
 #include <map>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "engine/controls.h"
 #include "engine/route.h"
+#include "io/input_error.h"
 
 namespace haulsim::io {
-
-class InputError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 struct CsvTable {
   std::string path;

@@ -2,7 +2,7 @@
 
 #include <cctype>
 
-#include "io/csv.h"
+#include "io/input_error.h"
 
 namespace haulsim::io {
 namespace {

@@ -28,7 +28,7 @@ struct Scenario {
 };
 
 // Reads, merges includes, applies overrides, fills defaults, validates. Throws
-// InputError (csv.h) with a message naming file, key and allowed values.
+// io::InputError (io/input_error.h) with a message naming file, key and allowed values.
 Scenario LoadScenario(const std::string& path, const ScenarioOptions& options = {});
 // The same from scenario text (e.g. a resolved scenario stored in a sweep file);
 // `path` names the source in messages and its directory anchors relative paths.

@@ -14,7 +14,7 @@
 #define TOML_EXCEPTIONS 1
 #include <toml++/toml.h>
 
-#include "io/csv.h"
+#include "io/input_error.h"
 
 namespace haulsim::io {
 

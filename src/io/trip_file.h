@@ -1,4 +1,4 @@
-// The trip HDF5 file written by `haulsim run` (DESIGN.md Sec. 7, docs/hdf5.md).
+// The trip HDF5 file written by `haulsim run` (docs/hdf5.md).
 // Writes to "<path>.partial" and renames into place only when the trip is complete,
 // so a failed run never leaves a half-written file where a good one is expected.
 #pragma once

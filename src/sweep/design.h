@@ -1,4 +1,4 @@
-// Experimental designs: the unit-cube points of a study (DESIGN.md Sec. 5 and 7).
+// Experimental designs: the unit-cube points of a study (docs/study.md).
 // Every design is a pure function of (method, sizes, seed): shards, resumes and
 // replays all agree on it.
 #pragma once

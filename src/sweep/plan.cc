@@ -6,7 +6,7 @@
 #include <numeric>
 
 #include "engine/units.h"
-#include "io/csv.h"
+#include "io/input_error.h"
 #include "io/hdf5_file.h"
 #include "io/scenario.h"
 #include "sweep/rng.h"

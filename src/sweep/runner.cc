@@ -19,7 +19,7 @@
 #include <sstream>
 #include <thread>
 
-#include "io/csv.h"
+#include "io/input_error.h"
 #include "io/hdf5_file.h"
 #include "io/trip_file.h"
 #include "sweep/statistics.h"

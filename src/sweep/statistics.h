@@ -1,5 +1,5 @@
 // Statistics and sensitivity indices of a sweep, from /design and /results alone
-// (DESIGN.md Sec. 7), so any file with the contract layout can be analysed.
+// (docs/hdf5.md), so any file with the contract layout can be analysed.
 //  * per output: mean, std, min, max, quantiles (p1, p5, p25, p50, p75, p95, p99,
 //    linear interpolation), and the exceedance probability of each study limit with
 //    a 95 % Wilson score interval;

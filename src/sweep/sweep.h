@@ -1,5 +1,5 @@
 // `haulsim sweep`: many trips over varied parameters, in parallel, into one HDF5 file
-// that survives crashes and resumes (DESIGN.md Sec. 5 and 7, docs/study.md).
+// that survives crashes and resumes (docs/study.md, docs/hdf5.md).
 //
 // Reproducibility: a run's parameters (and per-element draws) are a pure function of
 // (study, seed, run index); each trip is deterministic; so /design and /results do

@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "io/csv.h"
+#include "io/input_error.h"
 
 namespace haulsim::io {
 namespace {

@@ -1,4 +1,4 @@
-// Gravity on grades and starting resistance (DESIGN.md Sec. 4).
+// Gravity on grades and starting resistance (docs/model.md).
 #include <gtest/gtest.h>
 
 #include <cmath>
