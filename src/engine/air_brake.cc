@@ -9,6 +9,13 @@
 
 namespace haulsim {
 
+void SetSourceDelays(AirBrakeParams& p) {
+  for (BrakeSource& s : p.sources) {
+    if (s.kind == SourceKind::kRemote) s.delay_s = p.dp_delay_s;
+    if (s.kind == SourceKind::kEndOfTrain) s.delay_s = p.eot_delay_s;
+  }
+}
+
 AirBrakeCurves::AirBrakeCurves() {
   // Plausible Chinese 120-valve figures for a 600 kPa brake pipe (docs/air_brake.md).
   propagation_speed = PiecewiseLinear({50e3, 170e3}, {170.0, 190.0});
@@ -130,9 +137,9 @@ void ApplyBrakeCommand(const AirBrakeParams& p, const std::vector<double>& s_m, 
     target = c.emergency_max_pressure_Pa;
     b0 = c.emergency_rate_per_s;
   } else if (kind == kService) {
-    v_air = c.propagation_speed(cmd.reduction_Pa);  // Eq. (2)
-    target = c.max_pressure(cmd.reduction_Pa);      // Eq. (4)
-    b0 = c.charging_rate(cmd.reduction_Pa);
+    v_air = c.f1_scale * c.propagation_speed(cmd.reduction_Pa);  // Eq. (2)
+    target = c.f2_scale * c.max_pressure(cmd.reduction_Pa);      // Eq. (4)
+    b0 = c.f3_scale * c.charging_rate(cmd.reduction_Pa);
   } else {
     v_air = c.release_propagation_speed_mps;
     target = 0.0;
@@ -203,7 +210,8 @@ std::string ValidateAirBrake(const AirBrakeParams& p, std::size_t n_vehicles) {
       !pos("emergency_max_pressure", c.emergency_max_pressure_Pa) ||
       !pos("emergency_first_stage_rate", c.emergency_first_stage_rate_per_s) ||
       !pos("emergency_rate", c.emergency_rate_per_s) || !pos("release_rate", c.release_rate_per_s) ||
-      !pos("independent_rate", c.independent_rate_per_s) || !pos("dp_gamma", c.dp_gamma))
+      !pos("independent_rate", c.independent_rate_per_s) || !pos("dp_gamma", c.dp_gamma) ||
+      !pos("f1_scale", c.f1_scale) || !pos("f2_scale", c.f2_scale) || !pos("f3_scale", c.f3_scale))
     return os.str();
   if (!(c.charging_distance_factor >= 0.0)) return "charging_distance_factor must be >= 0";
   if (p.sources.empty()) return "at least one signal source (the lead) is needed";

@@ -67,12 +67,19 @@ struct AirBrakeCurves {
   double release_rate_per_s = 0.12;
   double independent_max_pressure_Pa = 300e3;
   double independent_rate_per_s = 0.5;
+  // factors on f1, f2 and f3 (so sweeps and calibration can move whole curves)
+  double f1_scale = 1.0, f2_scale = 1.0, f3_scale = 1.0;
   AirBrakeCurves();  // plausible 120-valve defaults (see docs/air_brake.md)
 };
+
+// Where a brake-pipe signal starts: the lead, a remote DP locomotive, an end-of-train
+// device, or a source listed by hand.
+enum class SourceKind : std::uint8_t { kLead, kRemote, kEndOfTrain, kListed };
 
 struct BrakeSource {
   int vehicle = 0;        // counted from the lead (0)
   double delay_s = 0.0;   // communication delay t_dL
+  SourceKind kind = SourceKind::kLead;
 };
 
 struct ShoeFriction {
@@ -94,7 +101,14 @@ struct AirBrakeParams {
   bool enabled = true;
   AirBrakeCurves curves;
   std::vector<BrakeSource> sources{BrakeSource{}};  // lead only by default
+  // the delays of the remote and end-of-train sources (what SetSourceDelays applies)
+  double dp_delay_s = 1.0;
+  double eot_delay_s = 1.5;
 };
+
+// Sets the delay of every remote source to dp_delay_s and of every end-of-train
+// source to eot_delay_s.
+void SetSourceDelays(AirBrakeParams& p);
 
 // A release decays towards -5 kPa and is clamped at 0, so cylinders empty completely.
 inline constexpr double kReleaseVentOffset_Pa = 5e3;

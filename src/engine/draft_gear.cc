@@ -4,6 +4,11 @@
 #include <sstream>
 
 namespace haulsim {
+
+void SplitSlack(DraftGearParams& p) {
+  p.draft.slack_m = p.slack_m * p.slack_draft_fraction;
+  p.buff.slack_m = p.slack_m * (1.0 - p.slack_draft_fraction);
+}
 namespace {
 
 const GearSide& SideOf(const DraftGearParams& p, double delta_m) {

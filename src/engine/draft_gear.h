@@ -56,9 +56,16 @@ struct DraftGearParams {
   DraftGearModel model = DraftGearModel::kWedgeSpring;
   Smoothing smoothing = Smoothing::kImproved;
   double smoothing_velocity_mps = 0.01;  // v0
+  // Total free slack of the connection and the share of it on the draft side; the
+  // sides' slack_m follow from these (SplitSlack).
+  double slack_m = 0.0098;
+  double slack_draft_fraction = 0.5;
   GearSide draft;
   GearSide buff;
 };
+
+// Sets draft.slack_m and buff.slack_m from slack_m and slack_draft_fraction.
+void SplitSlack(DraftGearParams& p);
 
 // Force and its partial derivatives for one connection.
 struct ConnectionForce {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -17,14 +18,16 @@ struct RoutePoint {
   double speed_limit_mps = 0.0;
 };
 
+// Immutable once built; copies share one read-only table (a sweep's runs all read
+// the route that was loaded once).
 class Route {
  public:
-  Route() = default;
+  Route();
   explicit Route(std::vector<RoutePoint> points);
 
-  const std::vector<RoutePoint>& points() const { return points_; }
-  double start_m() const { return points_.front().position_m; }
-  double end_m() const { return points_.back().position_m; }
+  const std::vector<RoutePoint>& points() const { return d_->points; }
+  double start_m() const { return d_->points.front().position_m; }
+  double end_m() const { return d_->points.back().position_m; }
   double length_m() const { return end_m() - start_m(); }
 
   // Queries at position s (clamped to the route; beyond the ends the track is level
@@ -42,19 +45,22 @@ class Route {
   // Segment queries (for use with Segment(s, hint)); beyond the route ends the
   // track is level and tangent.
   double GradeIn(std::size_t seg, double s_m) const {
-    return s_m < start_m() || s_m >= end_m() ? 0.0 : grade_[seg];
+    return s_m < start_m() || s_m >= end_m() ? 0.0 : d_->grade[seg];
   }
   double CurveRadiusIn(std::size_t seg, double s_m) const {
-    return s_m < start_m() || s_m >= end_m() ? 0.0 : points_[seg].curve_radius_m;
+    return s_m < start_m() || s_m >= end_m() ? 0.0 : d_->points[seg].curve_radius_m;
   }
-  double SpeedLimitIn(std::size_t seg) const { return points_[seg].speed_limit_mps; }
+  double SpeedLimitIn(std::size_t seg) const { return d_->points[seg].speed_limit_mps; }
 
   // "" if usable; else which row is wrong and why.
   std::string Validate() const;
 
  private:
-  std::vector<RoutePoint> points_;
-  std::vector<double> grade_;  // per segment
+  struct Data {
+    std::vector<RoutePoint> points;
+    std::vector<double> grade;  // per segment
+  };
+  std::shared_ptr<const Data> d_;
 };
 
 }  // namespace haulsim

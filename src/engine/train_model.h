@@ -91,9 +91,26 @@ struct InitialConditions {
   CouplerStart couplers = CouplerStart::kNeutral;
 };
 
+// The model is built in two layers. The records (`types`, `gears` and the per-element
+// copies `vehicles` and `connections`) hold every parameter as set; the arrays below
+// them are what the integrator reads, derived from the records by DeriveArrays. A
+// value set on a record takes effect after DeriveArrays (the io parameter table does
+// both).
 struct TrainModel {
-  // Per vehicle, lead first (vehicle 0). Structure of arrays.
+  // Vehicle types and draft gears of the library (every entry, used or not).
+  std::vector<VehicleType> types;
+  std::vector<std::string> gear_names;
+  std::vector<DraftGearParams> gears;
+  // Per vehicle, lead first (vehicle 0): its type and its own parameters (a copy of
+  // the type, then any per-vehicle values).
   std::vector<std::uint16_t> type_index;
+  std::vector<VehicleType> vehicles;
+  // Per connection (n - 1): connection i joins vehicle i and i + 1; its gear in the
+  // library and its own parameters (read by the integrator directly).
+  std::vector<std::uint16_t> gear_index;
+  std::vector<DraftGearParams> connections;
+
+  // Derived per-vehicle arrays (structure of arrays), from `vehicles`.
   std::vector<double> mass_kg;
   std::vector<double> inertia_kg;   // mass incl. rotating allowance
   std::vector<double> length_m;
@@ -102,9 +119,6 @@ struct TrainModel {
   std::vector<int> loco_index;      // -1 for wagons, else index into locos
   std::vector<LocomotiveParams> locos;
   std::vector<int> loco_vehicle;    // vehicle index of each loco
-  std::vector<VehicleType> types;
-  // Per connection (n - 1): connection i joins vehicle i and i + 1.
-  std::vector<DraftGearParams> connections;
   // Distance between the centres of vehicles i and i+1 at zero deflection.
   std::vector<double> spacing_m;
   // Air brake: rigging per vehicle, and s_i of Eq. (3) (lead front to vehicle centre).
@@ -134,12 +148,22 @@ class ModelError : public std::runtime_error {
   std::string field_;
 };
 
-// Builds the per-vehicle arrays from a sequence of vehicle types and one connection
-// characteristic per connection. Fills spacing and inertia.
+// Builds a train from a sequence of vehicle types and one draft gear per connection
+// (indices into `gears`; empty gear_sequence: gear 0 everywhere). Fills the records
+// and the derived arrays.
+TrainModel AssembleTrain(const std::vector<VehicleType>& types, const std::vector<std::uint16_t>& sequence,
+                         const std::vector<DraftGearParams>& gears, const std::vector<std::uint16_t>& gear_sequence,
+                         Route route);
+// Old form: one characteristic per connection (each connection its own library gear).
 TrainModel AssembleTrain(const std::vector<VehicleType>& types, const std::vector<std::uint16_t>& sequence,
                          const std::vector<DraftGearParams>& connections, Route route);
 
-// Throws ModelError naming the first invalid field.
+// Recomputes the derived arrays (mass, inertia, lengths, spacing, brake-pipe
+// positions, resistances, rigging, locomotives) from `vehicles`.
+void DeriveArrays(TrainModel& m);
+
+// Checks what the engine reads, per vehicle and per connection, in model terms
+// ("vehicle 17 (C80): mass -3490 kg ..."); throws ModelError naming the element.
 void Validate(const TrainModel& m);
 
 }  // namespace haulsim

@@ -6,6 +6,7 @@ add_library(haulsim_io
   trip_file.cc
   csv.cc
   layout.cc
+  parameters.cc
   scenario.cc
   toml_reader.cc
   study.cc)

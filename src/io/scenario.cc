@@ -14,16 +14,36 @@
 #include "engine/units.h"
 #include "io/csv.h"
 #include "io/layout.h"
+#include "io/parameters.h"
 
 namespace haulsim::io {
 namespace fs = std::filesystem;
 namespace {
 
-ForceEnvelope ReadEnvelope(Reader r, double def_force_kN, double def_power_kW, double def_fade_kmh) {
-  ForceEnvelope e;
-  e.max_force_N = units::KnToN(r.Num("max_force_kN", def_force_kN, 0, 5000, "kN"));
-  e.max_power_W = units::KwToW(r.Num("max_power_kW", def_power_kW, 0, 50000, "kW (0: no power limit)"));
-  e.fade_speed_mps = units::KmhToMps(r.Num("fade_speed_kmh", def_fade_kmh, 0, 100, "km/h"));
+// Reads every binding of the parameter table at one level of a table (its section
+// and key prefix), with the table's unit, default and range, and hands each value in
+// SI to `apply`. Locomotive-only and wedge-spring-only bindings are read only where
+// they apply.
+template <typename Apply>
+void ReadBound(Reader& r, const std::string& section, const std::string& prefix, Apply apply, bool locomotive = false,
+               bool wedge_spring = true) {
+  for (const Binding* b : BindingsAt(section, prefix)) {
+    if (b->locomotive_only && !locomotive) continue;
+    if (b->wedge_spring_only && !wedge_spring) continue;
+    const std::string key = b->key.substr(prefix.size());
+    std::optional<double> def = locomotive && b->default_locomotive ? b->default_locomotive : b->default_value;
+    double v;
+    if (b->integer) {
+      v = r.Int(key, static_cast<int>(def.value_or(0.0)), static_cast<int>(b->lo), static_cast<int>(b->hi));
+    } else {
+      v = r.Num(key, def, b->lo, b->hi, b->unit.c_str(), b->lo_open, b->hi_open);
+    }
+    apply(*b, b->conversion.ToSi(v));
+  }
+}
+
+// The table of a traction or dynamic-brake envelope (its numbers are bindings).
+void ReadEnvelopeTable(Reader& r, ForceEnvelope& e) {
   const auto tab = r.Pairs("table_kmh_kN", "speed km/h, force kN");
   if (!tab.empty()) {
     std::vector<double> x, y;
@@ -35,8 +55,6 @@ ForceEnvelope ReadEnvelope(Reader r, double def_force_kN, double def_power_kW, d
     if (const std::string err = ValidateEnvelope(e); !err.empty())
       r.Fail(r.Node("table_kmh_kN"), "table_kmh_kN", err);
   }
-  r.Done();
-  return e;
 }
 
 VehicleType ReadVehicleType(Reader r, const std::string& name) {
@@ -45,41 +63,33 @@ VehicleType ReadVehicleType(Reader r, const std::string& name) {
   const std::string kind = r.Str("kind", "wagon", {"wagon", "locomotive"});
   t.kind = kind == "locomotive" ? VehicleKind::kLocomotive : VehicleKind::kWagon;
   const bool loco = t.kind == VehicleKind::kLocomotive;
-  t.mass_kg = units::TonneToKg(r.Num("mass_t", std::nullopt, 0, 1000, "t", true));
-  t.length_m = r.Num("length_m", std::nullopt, 0, 100, "m", true);
-  t.rotating_mass_fraction = r.Num("rotating_mass_fraction", 0.0, 0, 1, "(fraction of mass)", false, true);
-  // Davis coefficients, N/kN with v in km/h (defaults: Chinese loaded wagon / electric loco)
-  t.davis.a_N_per_kN = r.Num("davis_a_N_per_kN", loco ? 1.20 : 0.92, 0, 50, "N/kN");
-  t.davis.b_N_per_kN_per_kmh = r.Num("davis_b_N_per_kN_per_kmh", loco ? 0.0065 : 0.0048, 0, 1, "N/kN per km/h");
-  t.davis.c_N_per_kN_per_kmh2 =
-      r.Num("davis_c_N_per_kN_per_kmh2", loco ? 0.000279 : 0.000125, 0, 0.1, "N/kN per (km/h)^2");
-  t.starting_resistance_ratio =
-      units::NPerKnToRatio(r.Num("starting_resistance_N_per_kN", loco ? 5.0 : 3.5, 0, 50, "N/kN"));
+  auto set = [&t](const Binding& b, double si) { b.set_vehicle(t, si); };
+  ReadBound(r, "vehicle_types", "", set, loco);
   {
     // air brake rigging and shoes
     Reader b = r.Sub("brake");
-    BrakeRigging& rg = t.brake;
-    const double dia = b.Num("cylinder_diameter_mm", 254, 0, 1000, "mm", true);
-    rg.piston_area_m2 = 3.14159265358979323846 * 0.25 * units::MmToM(dia) * units::MmToM(dia);
-    rg.rigging_ratio = b.Num("rigging_ratio", loco ? 6.0 : 8.0, 0, 50, "", true);
-    rg.efficiency = b.Num("rigging_efficiency", 0.9, 0, 1, "", true);
-    rg.shoes = b.Int("shoes", 8, 1, 64);
+    ReadBound(b, "vehicle_types", "brake.", set, loco);
     const std::string shoe = b.Str("shoe", "composite", {"composite", "cast_iron"});
-    rg.friction = shoe == "cast_iron" ? ShoeFriction::CastIron() : ShoeFriction::Composite();
+    t.brake.friction = shoe == "cast_iron" ? ShoeFriction::CastIron() : ShoeFriction::Composite();
     b.Done();
   }
   if (loco) {
-    t.loco.traction = ReadEnvelope(r.Sub("traction"), 380, 4800, 0);
-    t.loco.dynamic_brake = ReadEnvelope(r.Sub("dynamic_brake"), 230, 4790, 10);
-    t.loco.adhesion_coefficient = r.Num("adhesion_coefficient", 0.40, 0, 1, "", true);
-    t.loco.notches = r.Int("notches", 0, 0, 100);
+    for (const char* env : {"traction", "dynamic_brake"}) {
+      Reader e = r.Sub(env);
+      ReadBound(e, "vehicle_types", std::string(env) + ".", set, loco);
+      ReadEnvelopeTable(e, std::string(env) == "traction" ? t.loco.traction : t.loco.dynamic_brake);
+      e.Done();
+    }
   }
   r.Done();
   return t;
 }
 
-void ReadGearSide(Reader r, GearSide& s, DraftGearModel model) {
-  s.limiting_stiffness_N_per_m = 1e6 * r.Num("limiting_stiffness_MN_per_m", 100, 0, 1e4, "MN/m", true);
+void ReadGearSide(Reader r, DraftGearParams& g, const std::string& side) {
+  GearSide& s = side == "draft" ? g.draft : g.buff;
+  const DraftGearModel model = g.model;
+  ReadBound(r, "draft_gears", side + ".", [&g](const Binding& b, double si) { b.set_gear(g, si); }, false,
+            model == DraftGearModel::kWedgeSpring);
   if (model == DraftGearModel::kLookupTable) {
     auto table = [&](const char* key) {
       const auto p = r.Pairs(key, "deflection mm beyond the slack, force kN");
@@ -114,27 +124,6 @@ void ReadGearSide(Reader r, GearSide& s, DraftGearModel model) {
         r.Fail(r.Node("unloading_mm_kN"), "unloading_mm_kN", os.str());
       }
     }
-    r.Done();
-    return;
-  }
-  s.preload_N = units::KnToN(r.Num("preload_kN", 200, 0, 5000, "kN"));
-  s.engagement_m = units::MmToM(r.Num("engagement_mm", 2, 0, 50, "mm", true));
-  s.travel_m = units::MmToM(r.Num("travel_mm", 166, 0, 1000, "mm", true));
-  s.spring_force_full_N = units::KnToN(r.Num("spring_force_full_kN", 934, 0, 20000, "kN"));
-  s.spring_exponent = r.Num("spring_exponent", 2.0, 1, 10, "");
-  s.tan_wedge_angle = std::tan(units::DegToRad(r.Num("wedge_angle_deg", 30, 0, 90, "deg", true, true)));
-  s.mu_static = r.Num("mu_static", 0.36, 0, 2, "");
-  s.mu_kinetic = r.Num("mu_kinetic", 0.34, 0, 2, "");
-  s.stribeck_velocity_mps = r.Num("stribeck_velocity_mps", 0.05, 0, 10, "m/s", true);
-  // Eq. (1) needs tan(theta) > |mu| (else the loading force is unbounded)
-  const char* mu_key = s.mu_static >= s.mu_kinetic ? "mu_static" : "mu_kinetic";
-  const double mu = std::max(s.mu_static, s.mu_kinetic);
-  if (!(s.tan_wedge_angle > mu)) {
-    std::ostringstream os;
-    os << "= " << mu << " is not allowed: Eq. (1) of [Wu2014] needs tan(wedge_angle) > mu, and tan(wedge_angle_deg = "
-       << std::atan(s.tan_wedge_angle) * 180.0 / 3.14159265358979323846 << ") = " << s.tan_wedge_angle
-       << "; lower " << mu_key << " or raise wedge_angle_deg";
-    r.Defer(r.Node(mu_key), mu_key, os.str());
   }
   r.Done();
 }
@@ -146,14 +135,9 @@ DraftGearParams ReadDraftGear(Reader r) {
   g.smoothing = r.Str("smoothing", "improved", {"improved", "traditional"}) == "traditional"
                     ? Smoothing::kTraditional
                     : Smoothing::kImproved;
-  g.smoothing_velocity_mps = r.Num("smoothing_velocity_mps", 0.01, 0, 1, "m/s", true);
-  const double slack = units::MmToM(r.Num("slack_mm", 9.8, 0, 200, "mm (total free slack of the connection)"));
-  const double frac = r.Num("slack_draft_fraction", 0.5, 0, 1, "(share of the slack on the draft side)");
-  ReadGearSide(r.Sub("draft"), g.draft, g.model);
-  ReadGearSide(r.Sub("buff"), g.buff, g.model);
-  g.draft.slack_m = slack * frac;
-  g.buff.slack_m = slack * (1.0 - frac);
-  if (const std::string e = ValidateDraftGear(g); !e.empty()) r.Fail(nullptr, "", "is not usable: " + e);
+  ReadBound(r, "draft_gears", "", [&g](const Binding& b, double si) { b.set_gear(g, si); });
+  ReadGearSide(r.Sub("draft"), g, "draft");
+  ReadGearSide(r.Sub("buff"), g, "buff");
   r.Done();
   return g;
 }
@@ -164,11 +148,12 @@ AirBrakeParams ReadAirBrake(Reader r, std::size_t n_vehicles, const std::vector<
   AirBrakeParams p;
   AirBrakeCurves& c = p.curves;
   p.enabled = r.Bool("enabled", true);
-  c.brake_pipe_pressure_Pa = units::KnToN(r.Num("brake_pipe_pressure_kPa", 600, 0, 2000, "kPa", true));
-  const double pipe_kPa = units::NToKn(c.brake_pipe_pressure_Pa);
-  c.min_service_reduction_Pa = units::KnToN(r.Num("min_service_reduction_kPa", 50, 0, pipe_kPa, "kPa", true));
-  c.full_service_reduction_Pa =
-      units::KnToN(r.Num("full_service_reduction_kPa", 170, units::NToKn(c.min_service_reduction_Pa), pipe_kPa, "kPa"));
+  // every number of the section through the parameter table (rules tying them are
+  // checked once the scenario is read)
+  TrainModel holder;
+  ReadBound(r, "air_brake", "", [&holder](const Binding& b, double si) { b.set_train(holder, si); });
+  const AirBrakeCurves read = holder.air_brake.curves;
+  const double pipe_kPa = units::NToKn(read.brake_pipe_pressure_Pa);
   // f1, f2, f3 tables against the reduction in kPa
   auto curve = [&](const char* key, const PiecewiseLinear& def, double y_scale, const char* units_text,
                    const char* what) {
@@ -213,35 +198,19 @@ AirBrakeParams ReadAirBrake(Reader r, std::size_t n_vehicles, const std::vector<
                          "a maximum cylinder pressure");
   c.charging_rate = curve("f3_charging_rate_kPa_per_s", c.charging_rate, 1.0, "reduction kPa, beta0 1/s",
                           "a charging rate");
-  // scalar factors on the three curves, so sweeps and calibration can move them by path
-  const double s1 = r.Num("f1_scale", 1.0, 0, 100, "(factor on f1)", true);
-  const double s2 = r.Num("f2_scale", 1.0, 0, 100, "(factor on f2)", true);
-  const double s3 = r.Num("f3_scale", 1.0, 0, 100, "(factor on f3)", true);
-  auto scaled = [](const PiecewiseLinear& t, double k) {
-    std::vector<double> y = t.y();
-    for (double& v : y) v *= k;
-    return PiecewiseLinear(t.x(), std::move(y));
-  };
-  c.propagation_speed = scaled(c.propagation_speed, s1);
-  c.max_pressure = scaled(c.max_pressure, s2);
-  c.charging_rate = scaled(c.charging_rate, s3);
-  c.charging_distance_factor = r.Num("f3_distance_factor_per_vehicle", 0.004, 0, 10, "per vehicle");
-  c.dp_gamma = r.Num("dp_gamma", 1.0, 0, 10, "", true);
-  c.emergency_propagation_speed_mps = r.Num("emergency_propagation_speed_mps", 250, 0, 1000, "m/s", true);
-  c.emergency_max_pressure_Pa = units::KnToN(r.Num("emergency_max_pressure_kPa", 450, 0, pipe_kPa, "kPa", true));
-  c.emergency_first_stage_Pa =
-      units::KnToN(r.Num("emergency_first_stage_kPa", 130, 0, units::NToKn(c.emergency_max_pressure_Pa), "kPa"));
-  c.emergency_first_stage_rate_per_s = r.Num("emergency_first_stage_rate_per_s", 4.0, 0, 100, "1/s", true);
-  c.emergency_first_stage_time_s = r.Num("emergency_first_stage_time_s", 1.5, 0, 60, "s");
-  c.emergency_rate_per_s = r.Num("emergency_rate_per_s", 0.20, 0, 100, "1/s", true);
-  c.release_propagation_speed_mps = r.Num("release_propagation_speed_mps", 180, 0, 1000, "m/s", true);
-  c.release_rate_per_s = r.Num("release_rate_per_s", 0.12, 0, 100, "1/s", true);
-  c.independent_max_pressure_Pa = units::KnToN(r.Num("independent_max_pressure_kPa", 300, 0, pipe_kPa, "kPa"));
-  c.independent_rate_per_s = r.Num("independent_rate_per_s", 0.5, 0, 100, "1/s", true);
+  // the curves as read, with the table's numbers
+  {
+    AirBrakeCurves merged = read;
+    merged.propagation_speed = c.propagation_speed;
+    merged.max_pressure = c.max_pressure;
+    merged.charging_rate = c.charging_rate;
+    c = merged;
+  }
+  p.dp_delay_s = holder.air_brake.dp_delay_s;
+  p.eot_delay_s = holder.air_brake.eot_delay_s;
   // signal sources: by default the lead; "dp" adds every remote locomotive
   const int nmax = static_cast<int>(n_vehicles) - 1;
   const std::string mode = r.Str("sources", "lead", {"lead", "dp", "list"});
-  const double dp_delay = r.Num("dp_delay_s", 1.0, 0, 60, "s");
   p.sources.clear();
   if (mode == "list") {
     const std::vector<double> veh = r.Numbers("source_vehicles", "vehicle index from the lead");
@@ -258,29 +227,43 @@ AirBrakeParams ReadAirBrake(Reader r, std::size_t n_vehicles, const std::vector<
                    ", counted from the lead)");
       if (!(del[j] >= 0.0))
         r.Fail(r.Node("source_delays_s"), "source_delays_s", "entry " + std::to_string(j + 1) + " must be >= 0 s");
-      p.sources.push_back(BrakeSource{static_cast<int>(veh[j]), del[j]});
+      p.sources.push_back(BrakeSource{static_cast<int>(veh[j]), del[j], SourceKind::kListed});
     }
   } else {
     for (const char* k : {"source_vehicles", "source_delays_s"})
       if (r.Has(k)) r.Fail(r.Node(k), k, std::string("is only used with sources = \"list\" (sources = \"") + mode + "\")");
     r.Ignore("source_vehicles");
     r.Ignore("source_delays_s");
-    p.sources.push_back(BrakeSource{0, 0.0});
+    p.sources.push_back(BrakeSource{0, 0.0, SourceKind::kLead});
     if (mode == "dp") {
       // every locomotive not adjacent to a previous source is a remote DP unit
       int last = 0;
       for (int v : loco_vehicles) {
-        if (v > last + 1) p.sources.push_back(BrakeSource{v, dp_delay});
+        if (v > last + 1) p.sources.push_back(BrakeSource{v, p.dp_delay_s, SourceKind::kRemote});
         last = v;
       }
     }
   }
   const bool eot = r.Bool("eot", false);
-  const double eot_delay = r.Num("eot_delay_s", 1.5, 0, 60, "s");
-  if (eot) p.sources.push_back(BrakeSource{nmax, eot_delay});
-  if (const std::string e = ValidateAirBrake(p, n_vehicles); !e.empty()) r.Fail(nullptr, "", "is not usable: " + e);
+  if (eot) p.sources.push_back(BrakeSource{nmax, p.eot_delay_s, SourceKind::kEndOfTrain});
   r.Done();
   return p;
+}
+
+// file:line of the value at a dotted path (an included file's, or --set), else `file`
+std::string WhereIs(const toml::table& root, const std::string& dotted, const std::string& file) {
+  const toml::node* n = &root;
+  std::size_t a = 0;
+  while (n && a <= dotted.size()) {
+    const std::size_t b = dotted.find('.', a);
+    const std::string part = dotted.substr(a, b == std::string::npos ? std::string::npos : b - a);
+    n = n->is_table() ? n->as_table()->get(part) : nullptr;
+    if (b == std::string::npos) break;
+    a = b + 1;
+  }
+  if (!n) return file;
+  if (n->source().path) return *n->source().path + ":" + std::to_string(n->source().begin.line);
+  return "--set";
 }
 
 std::string Resolve(const fs::path& base, const std::string& f) {
@@ -360,10 +343,10 @@ Scenario LoadScenarioText(const std::string& text, const std::string& path, cons
   std::string gear_default = gears.size() == 1 ? gears[0].first : std::string();
   const std::string gear_name = gear_default.empty() ? conn.Str("draft_gear", std::nullopt)
                                                      : conn.Str("draft_gear", gear_default);
-  const DraftGearParams* gear = nullptr;
-  for (const auto& [nm, g] : gears)
-    if (nm == gear_name) gear = &g;
-  if (!gear) {
+  int gear = -1;
+  for (std::size_t i = 0; i < gears.size(); ++i)
+    if (gears[i].first == gear_name) gear = static_cast<int>(i);
+  if (gear < 0) {
     std::string known;
     for (const auto& [nm, g] : gears) known += (known.empty() ? "" : ", ") + nm;
     conn.Fail(conn.Node("draft_gear"), "draft_gear",
@@ -378,12 +361,25 @@ Scenario LoadScenarioText(const std::string& text, const std::string& path, cons
   if (!fs::is_regular_file(route_file))
     route.Fail(route.Node("file"), "file", "= \"" + route_given + "\": route file not found (looked for " + route_file + ")");
   route.Done();
-  Route rt = ReadRouteCsv(route_file);
+  // one read per file for everyone who shares the cache (a sweep's nominal models)
+  Route rt;
+  if (options.routes) {
+    auto it = options.routes->find(route_file);
+    if (it == options.routes->end()) it = options.routes->emplace(route_file, ReadRouteCsv(route_file)).first;
+    rt = it->second;
+  } else {
+    rt = ReadRouteCsv(route_file);
+  }
   // the resolved config shows the absolute path, so it runs from anywhere
   out["route"].as_table()->insert_or_assign("file", route_file);
 
-  std::vector<DraftGearParams> connections(sequence.empty() ? 0 : sequence.size() - 1, *gear);
-  sc.model = AssembleTrain(types, sequence, connections, std::move(rt));
+  std::vector<DraftGearParams> library;
+  for (const auto& [nm, g] : gears) library.push_back(g);
+  const std::vector<std::uint16_t> gear_sequence(sequence.empty() ? 0 : sequence.size() - 1,
+                                                 static_cast<std::uint16_t>(gear));
+  sc.model = AssembleTrain(types, sequence, library, gear_sequence, std::move(rt));
+  sc.model.gear_names.clear();
+  for (const auto& [nm, g] : gears) sc.model.gear_names.push_back(nm);
   TrainModel& m = sc.model;
 
   // air brake
@@ -391,15 +387,19 @@ Scenario LoadScenarioText(const std::string& text, const std::string& path, cons
 
   // initial conditions
   Reader init = top.Sub("initial");
-  const double v0 = units::KmhToMps(init.Num("speed_kmh", 0.0, -200, 200, "km/h"));
   const double start = m.route.start_m() + m.train_length_m();
-  m.initial.front_position_m = init.Num("front_position_m", start, m.route.start_m(), m.route.end_m(), "m");
+  for (const Binding* b : BindingsAt("initial", "")) {
+    // the front position's default is computed: the train just inside the route start
+    const double v = b->key == "front_position_m"
+                         ? init.Num(b->key, start, b->lo, b->hi, b->unit.c_str(), b->lo_open, b->hi_open)
+                         : init.Num(b->key, b->default_value, b->lo, b->hi, b->unit.c_str(), b->lo_open, b->hi_open);
+    b->set_train(m, b->conversion.ToSi(v));
+  }
   const std::vector<double> vs = init.Numbers("vehicle_speeds_kmh", "km/h");
   if (!vs.empty() && vs.size() != m.n_vehicles())
     init.Fail(init.Node("vehicle_speeds_kmh"), "vehicle_speeds_kmh",
               "has " + std::to_string(vs.size()) + " entries but the consist has " +
                   std::to_string(m.n_vehicles()) + " vehicles (give one per vehicle, or none)");
-  m.initial.speed_mps.assign(m.n_vehicles(), v0);
   for (std::size_t i = 0; i < vs.size(); ++i) {
     if (!(std::abs(vs[i]) <= 200.0))
       init.Fail(init.Node("vehicle_speeds_kmh"), "vehicle_speeds_kmh",
@@ -436,26 +436,9 @@ Scenario LoadScenarioText(const std::string& text, const std::string& path, cons
   }
   {
     Reader a = drv.Sub("auto");
-    AutoDriverParams& d = m.driving.driver;
-    d.speed_margin_mps = units::KmhToMps(a.Num("speed_margin_kmh", 5, 0, 100, "km/h"));
-    d.planning_deceleration_mps2 = a.Num("planning_deceleration_mps2", 0.05, 0, 2, "m/s^2", true);
-    d.lookahead_m = a.Num("lookahead_m", 8000, 0, 1e6, "m");
-    d.gain_per_mps = a.Num("gain_per_mps", 0.5, 0, 100, "handle per m/s");
-    d.integral_gain_per_m = a.Num("integral_gain_per_m", 0.01, 0, 10, "handle per m");
-    d.handle_rate_per_s = a.Num("handle_rate_per_s", 0.05, 0, 10, "1/s", true);
-    d.coast_time_s = a.Num("coast_time_s", 5, 0, 600, "s");
-    d.control_interval_s = a.Num("control_interval_s", 0.5, 0, 60, "s", true);
-    d.stop_at_end = a.Bool("stop_at_end", true);
-    d.stop_margin_m = a.Num("stop_margin_m", 50, 0, 1e5, "m");
-    d.use_air_brake = a.Bool("use_air_brake", true);
-    d.apply_overspeed_mps = units::KmhToMps(a.Num("apply_overspeed_kmh", 2, 0, 50, "km/h"));
-    d.release_underspeed_mps = units::KmhToMps(a.Num("release_underspeed_kmh", 6, 0, 100, "km/h"));
-    d.min_hold_s = a.Num("min_hold_s", 40, 0, 3600, "s");
-    d.recharge_time_s = a.Num("recharge_time_s", 60, 0, 3600, "s");
-    d.release_traction_delay_s = a.Num("release_traction_delay_s", 30, 0, 3600, "s");
-    d.graduate_interval_s = a.Num("graduate_interval_s", 20, 0, 3600, "s", true);
-    d.graduate_step_Pa = units::KnToN(a.Num("graduate_step_kPa", 20, 0, 600, "kPa", true));
-    d.stop_deceleration_mps2 = a.Num("stop_deceleration_mps2", 0.12, 0, 2, "m/s^2", true);
+    ReadBound(a, "driving.auto", "", [&m](const Binding& b, double si) { b.set_train(m, si); });
+    m.driving.driver.stop_at_end = a.Bool("stop_at_end", true);
+    m.driving.driver.use_air_brake = a.Bool("use_air_brake", true);
     a.Done();
   }
   drv.Done();
@@ -466,18 +449,8 @@ Scenario LoadScenarioText(const std::string& text, const std::string& path, cons
   m.solver.scheme = scheme == "rk4"                ? IntegrationScheme::kRungeKutta4
                     : scheme == "symplectic_euler" ? IntegrationScheme::kSymplecticEuler
                                                    : IntegrationScheme::kRosenbrock2;
-  m.solver.step_s = sol.Num("step_s", 0.005, 0, 0.1, "s (the step, or the largest step when adaptive)", true);
+  ReadBound(sol, "solver", "", [&m](const Binding& b, double si) { b.set_train(m, si); });
   m.solver.adaptive = sol.Bool("adaptive", true);
-  m.solver.tolerance_mps = sol.Num("tolerance_mps", 1e-4, 0, 1, "m/s", true);
-  m.solver.relative_tolerance = sol.Num("relative_tolerance", 1e-4, 0, 1, "", false);
-  m.solver.tolerance_time_s = sol.Num("tolerance_time_s", 0.01, 0, 10, "s", true);
-  m.solver.min_step_s = sol.Num("min_step_s", 1e-6, 0, m.solver.step_s, "s", true);
-  m.solver.output_interval_s = sol.Num("output_interval_s", 1.0, m.solver.step_s, 3600, "s (>= step_s)");
-  m.solver.max_time_s = sol.Num("max_time_s", 4 * 3600.0, 0, 30 * 86400.0, "s", true);
-  m.solver.max_abs_force_N = units::KnToN(sol.Num("max_abs_force_kN", 50000, 0, 1e7, "kN", true));
-  m.solver.max_abs_acceleration_mps2 = sol.Num("max_abs_acceleration_mps2", 1000, 0, 1e6, "m/s^2", true);
-  if (m.driving.driver.control_interval_s < m.solver.step_s)
-    drv.Fail(nullptr, "auto.control_interval_s", "must be >= solver.step_s");
   sol.Done();
 
   Reader outp = top.Sub("output");
@@ -485,6 +458,9 @@ Scenario LoadScenarioText(const std::string& text, const std::string& path, cons
   outp.Done();
   top.Done();
 
+  // rules that tie values together, then what the engine needs of every element
+  if (const std::vector<RuleViolation> v = CheckRules(m, false); !v.empty())
+    throw InputError(WhereIs(root, v[0].path, path) + ": " + v[0].path + " " + v[0].message);
   try {
     Validate(m);
   } catch (const ModelError& e) {

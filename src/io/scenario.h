@@ -5,6 +5,7 @@
 // allowed.
 #pragma once
 
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -13,9 +14,14 @@
 
 namespace haulsim::io {
 
+// Routes already read, by resolved path (shared read-only: Route copies share data).
+using RouteCache = std::map<std::string, Route>;
+
 struct ScenarioOptions {
   // --set overrides, "dotted.path=value", applied after includes and before reading.
   std::vector<std::string> overrides;
+  // if set, route files are read once and kept here
+  RouteCache* routes = nullptr;
 };
 
 struct Scenario {

@@ -209,6 +209,7 @@ StudySpec LoadStudyText(const std::string& text, const std::string& path, const 
                "\"lognormal\", \"discrete\"");
     }
     ParameterSpec p;
+    p.line = static_cast<int>(t->source().begin.line);
     p.path = r.Str("path", std::nullopt);
     p.name = r.Str("name", p.path);
     p.per = r.Str("per", "all", {"all", "connection", "vehicle"});
@@ -295,51 +296,8 @@ StudySpec LoadStudyText(const std::string& text, const std::string& path, const 
     top.Fail(nullptr, "design", "\"" + st.method + "\" supports at most 32 Sobol dimensions");
   top.Done();
 
-  // every parameter path must be a value of the base scenario: try each one
-  LoadScenario(st.scenario_path, ScenarioOptions{st.scenario_overrides});  // the base must load
-  for (std::size_t k = 0; k < st.parameters.size(); ++k) {
-    const ParameterSpec& p = st.parameters[k];
-    if (p.categorical()) {
-      for (const std::string& lay : p.layouts) {
-        std::vector<std::string> o = st.scenario_overrides;
-        o.push_back("consist.layout=\"" + lay + "\"");
-        try {
-          LoadScenario(st.scenario_path, ScenarioOptions{o});
-        } catch (const InputError& err) {
-          throw InputError(path + ": parameter[" + std::to_string(k + 1) + "]: layout \"" + lay +
-                           "\" does not load in the base scenario " + st.scenario_path + ": " + err.what());
-        }
-      }
-      continue;
-    }
-    const double probe = p.dist.kind == "discrete" ? p.dist.values[0]
-                         : p.dist.kind == "lognormal" ? std::exp(p.dist.mu)
-                         : p.dist.kind == "normal"    ? p.dist.mean
-                                                      : 0.5 * (p.dist.min + p.dist.max);
-    std::vector<std::string> o = st.scenario_overrides;
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.17g", probe);
-    o.push_back(p.path + "=" + buf);
-    try {
-      LoadScenario(st.scenario_path, ScenarioOptions{o});
-    } catch (const InputError& err) {
-      const std::string msg = err.what();
-      throw InputError(path + ": parameter[" + std::to_string(k + 1) + "].path = \"" + p.path +
-                       "\" cannot be set in the base scenario " + st.scenario_path + ": " + msg);
-    }
-    if (p.per != "all") {
-      // per-element parameters: supported keys (sweep/apply_parameters.cc)
-      const bool gear = p.path.rfind("draft_gears.", 0) == 0;
-      const bool mass = p.path.rfind("vehicle_types.", 0) == 0 && p.path.size() > 7 &&
-                        p.path.compare(p.path.size() - 7, 7, ".mass_t") == 0;
-      if (p.per == "connection" && !gear)
-        throw InputError(path + ": parameter[" + std::to_string(k + 1) +
-                         "]: per = \"connection\" needs a draft_gears.* path");
-      if (p.per == "vehicle" && !mass)
-        throw InputError(path + ": parameter[" + std::to_string(k + 1) +
-                         "]: per = \"vehicle\" needs a vehicle_types.<type>.mass_t path");
-    }
-  }
+  // the parameters are checked against the base scenario and the parameter table
+  // when the run plan is made (sweep/plan.cc), before any run
   std::ostringstream os;
   EmitTable(os, out, "");
   st.resolved_toml = os.str();

@@ -23,6 +23,7 @@ struct ParameterSpec {
   DistributionSpec dist;
   std::vector<std::string> layouts;  // categorical consist.layout values
   std::string units;                // of the value, from the key's suffix (e.g. "mm", "kN")
+  int line = 0;                     // of its [[parameter]] table in the study file
   bool categorical() const { return !layouts.empty(); }
 };
 

@@ -4,10 +4,12 @@
 #include <cstdio>
 #include <map>
 #include <numeric>
+#include <sstream>
 
 #include "engine/units.h"
 #include "io/input_error.h"
 #include "io/hdf5_file.h"
+#include "io/parameters.h"
 #include "io/scenario.h"
 #include "sweep/rng.h"
 #include "sweep/sweep.h"
@@ -41,72 +43,132 @@ std::string Fnv1a(const std::string& s) {
   return buf;
 }
 
-std::string Exact(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
 // per-element parameters: the draws of run k for parameter p (one per element)
 double ElementValue(const RunPlan& plan, std::size_t k, std::size_t p, std::size_t element) {
   CounterRng e(plan.study.seed ^ 0x9e37ULL, k * 65536 + element, 1000 + p);
   return plan.dists[p].Quantile(e.Uniform());
 }
 
-// Sets one per-element value on the model (paths checked by the study reader).
-void ApplyElement(TrainModel& m, const std::string& path, std::size_t element, double v) {
-  // draft_gears.<gear>.<key> or draft_gears.<gear>.<side>.<key>
-  std::vector<std::string> parts;
-  for (std::size_t a = 0, b; a <= path.size(); a = b + 1) {
-    b = path.find('.', a);
-    if (b == std::string::npos) b = path.size();
-    parts.push_back(path.substr(a, b - a));
+std::string Show(double v) {
+  std::ostringstream os;
+  os.precision(10);
+  os << v;
+  return os.str();
+}
+
+// "studies/x.toml: parameter[2] (slack) draft_gears.MT2.slack_mm"
+std::string Where(const io::StudySpec& st, std::size_t p) {
+  const io::ParameterSpec& ps = st.parameters[p];
+  std::string w = st.path + (ps.line > 0 ? ":" + std::to_string(ps.line) : "") + ": parameter[" + std::to_string(p + 1) + "]";
+  if (ps.name != ps.path) w += " (" + ps.name + ")";
+  return w + " " + ps.path;
+}
+
+// The values a distribution can take, as [lo, hi] (lo > hi: none), and whether it is
+// unbounded on either side.
+struct Support {
+  double lo, hi;
+  bool unbounded_below = false, unbounded_above = false;
+};
+Support SupportOf(const io::DistributionSpec& d) {
+  if (d.kind == "uniform" || d.kind == "truncated_normal") return {d.min, d.max};
+  if (d.kind == "normal") return {-INFINITY, INFINITY, true, true};
+  if (d.kind == "lognormal") return {0.0, INFINITY, false, true};
+  Support s{INFINITY, -INFINITY};
+  for (double v : d.values) {
+    s.lo = std::min(s.lo, v);
+    s.hi = std::max(s.hi, v);
   }
-  if (parts[0] == "vehicle_types") {
-    const double ratio = m.inertia_kg[element] / m.mass_kg[element];
-    m.mass_kg[element] = units::TonneToKg(v);
-    m.inertia_kg[element] = m.mass_kg[element] * ratio;
-    return;
+  return s;
+}
+
+// A study is checked against the parameter table before any run: each parameter is a
+// binding of the base scenario, at a scope it has, and every value its distribution
+// can take lies in the binding's range.
+void CheckParameter(const io::StudySpec& st, std::size_t p, const TrainModel& nominal, const io::ParameterRef& ref) {
+  const io::ParameterSpec& ps = st.parameters[p];
+  const io::Binding& b = *ref.binding;
+  const std::string where = Where(st, p);
+  if (ps.per == "connection" && b.owner != io::Owner::kConnection)
+    throw io::InputError(where + ": per = \"connection\" needs a per-connection value (a draft_gears.<gear>.* path); " +
+                         b.Pattern() + " has scopes: " + b.ScopesText());
+  if (ps.per == "vehicle" && b.owner != io::Owner::kVehicle)
+    throw io::InputError(where + ": per = \"vehicle\" needs a per-vehicle value (a vehicle_types.<type>.* path); " +
+                         b.Pattern() + " has scopes: " + b.ScopesText());
+  if (ps.per != "all" && io::ParameterElements(nominal, ref).empty())
+    throw io::InputError(where + ": per = \"" + ps.per + "\": no " + ps.per + " of the base scenario's train uses '" +
+                         ref.element + "'");
+  const io::DistributionSpec& d = ps.dist;
+  const Support s = SupportOf(d);
+  if (s.unbounded_below || s.unbounded_above) {
+    throw io::InputError(where + ": a " + d.kind + " distribution reaches " +
+                         (s.unbounded_below ? "-infinity" : "+infinity") + ", outside the allowed range " + b.RangeText() +
+                         "; use distribution = \"truncated_normal\" with min and max inside that range");
   }
-  DraftGearParams& g = m.connections[element];
-  const std::string key = parts.back();
-  auto side_apply = [&](GearSide& s) {
-    if (key == "preload_kN") s.preload_N = units::KnToN(v);
-    else if (key == "spring_force_full_kN") s.spring_force_full_N = units::KnToN(v);
-    else if (key == "travel_mm") s.travel_m = units::MmToM(v);
-    else if (key == "engagement_mm") s.engagement_m = units::MmToM(v);
-    else if (key == "wedge_angle_deg") s.tan_wedge_angle = std::tan(units::DegToRad(v));
-    else if (key == "mu_static") s.mu_static = v;
-    else if (key == "mu_kinetic") s.mu_kinetic = v;
-    else if (key == "limiting_stiffness_MN_per_m") s.limiting_stiffness_N_per_m = v * 1e6;
-    else if (key == "spring_exponent") s.spring_exponent = v;
-    else if (key == "stribeck_velocity_mps") s.stribeck_velocity_mps = v;
-    else throw io::InputError("per-connection values are not supported for '" + path + "'");
-  };
-  if (key == "slack_mm") {
-    const double total = g.draft.slack_m + g.buff.slack_m;
-    const double f = total > 0.0 ? g.draft.slack_m / total : 0.5;
-    g.draft.slack_m = units::MmToM(v) * f;
-    g.buff.slack_m = units::MmToM(v) * (1.0 - f);
-  } else if (key == "smoothing_velocity_mps") {
-    g.smoothing_velocity_mps = v;
-  } else if (parts.size() == 4 && parts[2] == "draft") {
-    side_apply(g.draft);
-  } else if (parts.size() == 4 && parts[2] == "buff") {
-    side_apply(g.buff);
-  } else {
-    side_apply(g.draft);
-    side_apply(g.buff);
+  for (double v : {s.lo, s.hi}) {
+    if (!b.InRange(v)) {
+      std::string shown = d.kind == "discrete" ? "the value " + Show(v) : (v == s.lo ? "min = " : "max = ") + Show(v);
+      throw io::InputError(where + ": " + shown + " is not allowed: " + b.Pattern() + " must be in " + b.RangeText() +
+                           (d.kind == "discrete" ? "" : " (the whole support of the " + d.kind + " distribution must lie inside it)"));
+    }
   }
+  if (b.integer && d.kind != "discrete")
+    throw io::InputError(where + ": " + b.Pattern() + " takes whole numbers: use distribution = \"discrete\" with values");
+  if (b.integer)
+    for (double v : d.values)
+      if (!b.InRange(v)) throw io::InputError(where + ": the value " + Show(v) + " is not allowed: must be in " + b.RangeText());
 }
 
 }  // namespace
 
-RunPlan MakePlan(const io::StudySpec& study) {
+RunPlan MakePlan(const io::StudySpec& study, const std::string* base_resolved) {
   RunPlan plan;
   plan.study = study;
-  plan.base_resolved = io::LoadScenario(study.scenario_path, io::ScenarioOptions{study.scenario_overrides}).resolved_toml;
+  io::RouteCache routes;  // the route file is read once for every nominal model
+  if (base_resolved) {
+    plan.base_resolved = *base_resolved;
+  } else {
+    plan.base_resolved =
+        io::LoadScenario(study.scenario_path, io::ScenarioOptions{study.scenario_overrides, &routes}).resolved_toml;
+  }
   const int P = static_cast<int>(study.parameters.size());
+  for (int p = 0; p < P; ++p)
+    if (study.parameters[p].categorical()) plan.layout_param = p;
+  // one nominal model per layout (or the base scenario's): runs copy it and set values
+  auto load_nominal = [&](const std::vector<std::string>& overrides) {
+    return io::LoadScenarioText(plan.base_resolved, study.scenario_path, io::ScenarioOptions{overrides, &routes}).model;
+  };
+  if (plan.layout_param >= 0) {
+    const io::ParameterSpec& lp = study.parameters[plan.layout_param];
+    for (const std::string& lay : lp.layouts) {
+      try {
+        plan.nominal.push_back(load_nominal({"consist.layout=\"" + lay + "\""}));
+      } catch (const io::InputError& err) {
+        throw io::InputError(Where(study, static_cast<std::size_t>(plan.layout_param)) + ": layout \"" + lay +
+                             "\" does not load in the base scenario " + study.scenario_path + ": " + err.what());
+      }
+    }
+  } else {
+    plan.nominal.push_back(load_nominal({}));
+  }
+  // every parameter is a binding of the table, checked before any run
+  plan.refs.resize(P);
+  for (int p = 0; p < P; ++p) {
+    const io::ParameterSpec& ps = study.parameters[p];
+    if (ps.categorical()) continue;
+    try {
+      plan.refs[p] = io::ResolveParameter(plan.nominal[0], ps.path);
+    } catch (const io::InputError& err) {
+      throw io::InputError(Where(study, static_cast<std::size_t>(p)) + ": " + err.what());
+    }
+    for (const TrainModel& nm : plan.nominal) CheckParameter(study, static_cast<std::size_t>(p), nm, plan.refs[p]);
+  }
+  plan.elements.assign(plan.nominal.size(), std::vector<std::vector<std::size_t>>(P));
+  for (std::size_t l = 0; l < plan.nominal.size(); ++l)
+    for (int p = 0; p < P; ++p)
+      if (!study.parameters[p].categorical() && study.parameters[p].per != "all")
+        plan.elements[l][p] = io::ParameterElements(plan.nominal[l], plan.refs[p]);
+
   DesignSpec& s = plan.spec;
   s.seed = study.seed;
   s.samples = study.samples;
@@ -123,7 +185,6 @@ RunPlan MakePlan(const io::StudySpec& study) {
     plan.dists.push_back(ToDistribution(ps.dist));
     plan.names.push_back(ps.name + (ps.per != "all" ? " (mean over " + ps.per + "s)" : ""));
     plan.units.push_back(ps.units);
-    if (ps.categorical()) plan.layout_param = p;
     const int levels = ps.dist.kind == "discrete" ? static_cast<int>(ps.dist.values.size())
                        : ps.dist.levels > 0       ? ps.dist.levels
                                                   : study.grid_levels;
@@ -158,68 +219,75 @@ RunPlan MakePlan(const io::StudySpec& study) {
   for (const std::string& o : study.overrides) id += "\n#set " + o;
   id += "\n#base\n" + plan.base_resolved;  // an edited base scenario is another study
   plan.hash = Fnv1a(id);
-  // per-element parameters: their design column holds the mean of the run's draws.
-  // The element count depends only on the layout, so one model per layout tells it.
+  // per-element parameters: their design column holds the mean of the run's draws
   for (int p = 0; p < P; ++p) {
     if (study.parameters[p].per == "all") continue;
-    std::map<int, std::vector<std::size_t>> elements_by_layout;  // layout index (or -1) -> elements
     for (std::size_t r = 0; r < plan.rows; ++r) {
-      const int lay = plan.layout_param >= 0 ? static_cast<int>(plan.values[r * P + plan.layout_param]) : -1;
-      auto it = elements_by_layout.find(lay);
-      if (it == elements_by_layout.end()) {
-        std::vector<std::size_t> elements;
-        BuildRunModel(plan, r, nullptr, &elements, p);
-        it = elements_by_layout.emplace(lay, std::move(elements)).first;
-      }
+      const std::vector<std::size_t>& el = plan.elements[plan.LayoutOf(r)][p];
       double sum = 0.0;
-      for (std::size_t e : it->second) sum += ElementValue(plan, r, static_cast<std::size_t>(p), e);
-      plan.values[r * P + p] = it->second.empty() ? 0.0 : sum / static_cast<double>(it->second.size());
+      for (std::size_t e : el) sum += ElementValue(plan, r, static_cast<std::size_t>(p), e);
+      plan.values[r * P + p] = el.empty() ? 0.0 : sum / static_cast<double>(el.size());
+    }
+  }
+  // rules that tie values together (mu < tan(wedge angle), reductions below the pipe
+  // pressure, ...): each parameter at each end of its support, the others nominal
+  for (int p = 0; p < P; ++p) {
+    const io::ParameterSpec& ps = study.parameters[p];
+    if (ps.categorical()) continue;
+    const Support sp = SupportOf(ps.dist);
+    for (double v : {sp.lo, sp.hi}) {
+      for (const TrainModel& nm : plan.nominal) {
+        TrainModel t = nm;
+        if (ps.per == "all") {
+          io::SetParameter(t, plan.refs[p], v);
+        } else {
+          for (std::size_t e : io::ParameterElements(t, plan.refs[p])) io::SetElementParameter(t, plan.refs[p], e, v);
+        }
+        io::FinishParameters(t);
+        const std::vector<io::RuleViolation> bad = io::CheckRules(t, true);
+        if (!bad.empty())
+          throw io::InputError(Where(study, static_cast<std::size_t>(p)) + " = " + Show(v) + " (an end of its " +
+                               ps.dist.kind + " distribution) breaks a rule: " + bad[0].path +
+                               (bad[0].element.empty() ? "" : " (" + bad[0].element + ")") + " " + bad[0].message);
+        try {
+          Validate(t);
+        } catch (const ModelError& e) {
+          throw io::InputError(Where(study, static_cast<std::size_t>(p)) + " = " + Show(v) + " (an end of its " +
+                               ps.dist.kind + " distribution) makes an invalid model: " + e.what());
+        }
+      }
     }
   }
   return plan;
 }
 
-TrainModel BuildRunModel(const RunPlan& plan, std::size_t k, std::vector<double>* element_means,
-                         std::vector<std::size_t>* elements_of, int which) {
+TrainModel BuildRunModel(const RunPlan& plan, std::size_t k, std::vector<double>* element_means) {
   const std::size_t P = plan.P();
-  std::vector<std::string> overrides;
-  for (std::size_t p = 0; p < P; ++p) {
-    const io::ParameterSpec& ps = plan.study.parameters[p];
-    if (ps.per != "all") continue;
-    const double v = plan.values[k * P + p];
-    if (ps.categorical()) {
-      overrides.push_back("consist.layout=\"" + ps.layouts[static_cast<std::size_t>(v)] + "\"");
-    } else {
-      overrides.push_back(ps.path + "=" + Exact(v));
-    }
-  }
-  io::Scenario sc = io::LoadScenarioText(plan.base_resolved, plan.study.scenario_path, io::ScenarioOptions{overrides});
-  TrainModel m = std::move(sc.model);
+  const std::size_t layout = plan.LayoutOf(k);
+  TrainModel m = plan.nominal[layout];
   if (element_means) element_means->assign(P, 0.0);
+  // whole-train and type values first, then per-element draws (which override them)
   for (std::size_t p = 0; p < P; ++p) {
     const io::ParameterSpec& ps = plan.study.parameters[p];
-    if (ps.per == "all") continue;
-    std::vector<std::size_t> elements;
-    if (ps.per == "connection") {
-      for (std::size_t i = 0; i < m.n_connections(); ++i) elements.push_back(i);
-    } else {
-      const std::string type = ps.path.substr(14, ps.path.size() - 14 - 7);  // vehicle_types.<t>.mass_t
-      for (std::size_t i = 0; i < m.n_vehicles(); ++i)
-        if (m.types[m.type_index[i]].name == type) elements.push_back(i);
-    }
-    if (elements_of) {  // only learning which elements a parameter draws
-      if (static_cast<int>(p) == which) *elements_of = elements;
-      continue;
-    }
+    if (ps.categorical() || ps.per != "all") continue;
+    io::SetParameter(m, plan.refs[p], plan.values[k * P + p]);
+  }
+  for (std::size_t p = 0; p < P; ++p) {
+    const io::ParameterSpec& ps = plan.study.parameters[p];
+    if (ps.categorical() || ps.per == "all") continue;
     double sum = 0.0;
-    for (std::size_t e : elements) {
+    const std::vector<std::size_t>& el = plan.elements[layout][p];
+    for (std::size_t e : el) {
       const double v = ElementValue(plan, k, p, e);
-      ApplyElement(m, ps.path, e, v);
+      io::SetElementParameter(m, plan.refs[p], e, v);
       sum += v;
     }
-    if (element_means) (*element_means)[p] = elements.empty() ? 0.0 : sum / static_cast<double>(elements.size());
+    if (element_means) (*element_means)[p] = el.empty() ? 0.0 : sum / static_cast<double>(el.size());
   }
-  if (elements_of) return m;
+  io::FinishParameters(m);
+  if (const std::vector<io::RuleViolation> bad = io::CheckRules(m, true); !bad.empty())
+    throw io::InputError("invalid parameters: " + bad[0].path + (bad[0].element.empty() ? "" : " (" + bad[0].element + ")") +
+                         " " + bad[0].message);
   try {
     Validate(m);
   } catch (const ModelError& e) {
@@ -289,9 +357,7 @@ RunPlan PlanFromSweepFile(const std::string& sweep_path) {
   std::vector<std::string> overrides;
   for (const std::string& o : f.ReadAttrStrings("/", "study_overrides")) overrides.push_back(o);
   io::StudySpec study = io::LoadStudyText(text, spath, overrides);
-  RunPlan plan = MakePlan(study);
-  plan.base_resolved = base;  // what the sweep ran, even if the files changed since
-  return plan;
+  return MakePlan(study, &base);  // what the sweep ran, even if the files changed since
 }
 
 }  // namespace haulsim::sweep

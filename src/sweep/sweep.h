@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "engine/simulation.h"
+#include "io/parameters.h"
 #include "io/study.h"
 #include "sweep/design.h"
 #include "sweep/distributions.h"
@@ -35,21 +36,31 @@ struct RunPlan {
   std::vector<double> values;           // rows x P parameter values (per-element: their mean)
   int layout_param = -1;                // index of consist.layout, -1 if none
   std::string hash;                     // identity of (study text, --set overrides, seed)
+  // The models runs start from: the base scenario, one per layout of a layout
+  // parameter (route and vehicle library read once, shared by all runs).
+  std::vector<TrainModel> nominal;
+  std::vector<io::ParameterRef> refs;   // per parameter: its binding (none for the layout)
+  std::vector<std::vector<std::vector<std::size_t>>> elements;  // [layout][parameter]: per-element targets
   std::size_t P() const { return names.size(); }
+  std::size_t LayoutOf(std::size_t run) const {
+    return layout_param >= 0 ? static_cast<std::size_t>(values[run * P() + static_cast<std::size_t>(layout_param)]) : 0;
+  }
 };
 
-// Builds the plan: the design and every run's parameter values. Throws
-// io::InputError for study problems.
-RunPlan MakePlan(const io::StudySpec& study);
+// Builds the plan: the nominal models, the design and every run's parameter values.
+// Checks every parameter against the parameter table first (path, scope, the
+// distribution's support inside the allowed range, rules at the ends of the support).
+// Throws io::InputError for study problems. `base_resolved`: the resolved base
+// scenario to use instead of reading the study's scenario file (a stored sweep).
+RunPlan MakePlan(const io::StudySpec& study, const std::string* base_resolved = nullptr);
 // For --from-sweep: rebuilds a plan from the study text and base scenario stored in
 // a sweep file.
 RunPlan PlanFromSweepFile(const std::string& sweep_path);
 
-// Builds run k's model: the base scenario with the run's parameter values. Throws
-// io::InputError if the parameters make an invalid model.
-// (`elements_of`, `which`: internal, to learn which elements parameter `which` draws.)
-TrainModel BuildRunModel(const RunPlan& plan, std::size_t k, std::vector<double>* element_means = nullptr,
-                         std::vector<std::size_t>* elements_of = nullptr, int which = -1);
+// Builds run k's model: a copy of its nominal model with the run's values set through
+// the parameter table (no text, no files). Throws io::InputError if the values make
+// an invalid model. `element_means`: per parameter, the mean of its per-element draws.
+TrainModel BuildRunModel(const RunPlan& plan, std::size_t k, std::vector<double>* element_means = nullptr);
 
 struct RunResult {
   std::size_t run = 0;
