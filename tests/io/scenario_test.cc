@@ -72,7 +72,8 @@ TEST(Scenario, ErrorsNameKeyValueAndAllowedRange) {
   EXPECT_NE(e.find("route.file"), std::string::npos) << e;
   EXPECT_NE(e.find("missing.csv"), std::string::npos) << e;
   e = Error(kImpact, {"draft_gears.MT2.draft.mu_kinetic=0.6"});
-  EXPECT_NE(e.find("tan(wedge_angle)"), std::string::npos) << e;
+  EXPECT_NE(e.find("tan(wedge_angle_deg)"), std::string::npos) << e;
+  EXPECT_NE(e.find("draft_gears.MT2.draft.mu_kinetic = 0.6"), std::string::npos) << e;
   e = Error(kImpact, {"initial.vehicle_speeds_kmh=[1, 2, 3]"});
   EXPECT_NE(e.find("3 entries"), std::string::npos) << e;
   e = Error("/nonexistent/scenario.toml");

@@ -474,6 +474,13 @@ TEST_F(KillTest, KillNineThenResumeEqualsAnUninterruptedSweep) {
   ExpectSameSweep(ReadSweep(out_), want);
 }
 
+// Buff-side friction and wedge angle drawn together: each is valid alone at both ends
+// of its range, but about a third of the pairs have mu >= tan(angle), which Eq. (1)
+// does not allow, so those runs fail with a message.
+const std::string kFrictionParams =
+    "[[parameter]]\npath = \"draft_gears.MT2.buff.mu_static\"\nmin = 0.3\nmax = 0.57\n"
+    "[[parameter]]\npath = \"draft_gears.MT2.buff.wedge_angle_deg\"\nmin = 20.0\nmax = 34.0\n";
+
 TEST_F(KillTest, RepeatedKillsWhileTheWriterFoldsLoseNothing) {
   // Many fast runs (a 2 s trip, and a third of the draws invalid, with a message), so
   // the writer folds records into the HDF5 file all the time and some of the 20 to 40
@@ -485,7 +492,7 @@ TEST_F(KillTest, RepeatedKillsWhileTheWriterFoldsLoseNothing) {
                                       "seed = 3\ndesign = \"monte_carlo\"\nsamples = " +
                                       std::to_string(total) +
                                       "\noutputs = [\"max_buff_force\", \"max_draft_force\", \"kinetic\"]\n"
-                                      "[[parameter]]\npath = \"draft_gears.MT2.buff.mu_static\"\nmin = 0.3\nmax = 0.85\n" +
+                                      kFrictionParams +
                                       kDelayParam);
   const Result ref = Run({"sweep", study, "-o", P("ref.h5"), "--threads", "2", "-q"});
   ASSERT_EQ(ref.rc, 0) << ref.err;
@@ -552,7 +559,7 @@ TEST_F(KillTest, InterruptThenResume) {
                                       "seed = 4\ndesign = \"lhs\"\nsamples = " +
                                       std::to_string(total) +
                                       "\noutputs = [\"max_buff_force\", \"stopping_distance\"]\n"
-                                      "[[parameter]]\npath = \"draft_gears.MT2.buff.mu_static\"\nmin = 0.3\nmax = 0.85\n");
+                                      kFrictionParams);
   const Result ref = Run({"sweep", study, "-o", P("ref.h5"), "--threads", "2", "-q"});
   ASSERT_EQ(ref.rc, 0) << ref.err;
   const SweepData want = ReadSweep(P("ref.h5"));
@@ -608,11 +615,14 @@ TEST_F(SweepTest, ResumeAfterTheBaseScenarioChangedIsRefused) {
 
 // ---- c. failed runs ---------------------------------------------------------------------
 
-// mu_static above tan(30 deg) = 0.577 is an invalid draft gear: those runs fail.
+// Eq. (1) needs mu < tan(wedge angle). Each parameter alone stays valid at both ends
+// of its range (the study passes the up-front check: mu 0.57 < tan 30 deg = 0.577,
+// angle 24 deg with the nominal mu 0.36), but a grid over both pairs high friction
+// with small angles: those runs fail when their model is built.
 std::string FrictionStudy(const std::string& on_failure) {
   return Head(5) +
-         "design = \"lhs\"\n"
-         "samples = 8\n"
+         "design = \"grid\"\n"
+         "grid_levels = 3\n"
          "on_failure = \"" +
          on_failure +
          "\"\n"
@@ -622,7 +632,13 @@ std::string FrictionStudy(const std::string& on_failure) {
          "path = \"draft_gears.MT2.buff.mu_static\"\n"
          "distribution = \"uniform\"\n"
          "min = 0.3\n"
-         "max = 0.7\n";
+         "max = 0.57\n"
+         "[[parameter]]\n"
+         "name = \"angle\"\n"
+         "path = \"draft_gears.MT2.buff.wedge_angle_deg\"\n"
+         "distribution = \"uniform\"\n"
+         "min = 24.0\n"
+         "max = 34.0\n";
 }
 
 TEST_F(SweepTest, InvalidRunsAreRecordedAndTheOthersComplete) {
@@ -630,14 +646,13 @@ TEST_F(SweepTest, InvalidRunsAreRecordedAndTheOthersComplete) {
   const Result r = Run({"sweep", study, "-o", P("f.h5"), "--threads", "2"});
   ASSERT_EQ(r.rc, 0) << r.err;
   const SweepData d = ReadSweep(P("f.h5"));
-  ASSERT_EQ(d.status.size(), 8u);
+  ASSERT_EQ(d.status.size(), 9u);
   ASSERT_EQ(d.results.size(), 3u);
-  const double tan30 = std::tan(M_PI / 6);
   int failed = 0, ok = 0;
-  for (std::size_t k = 0; k < 8; ++k) {
-    const double mu = d.design[k];
-    SCOPED_TRACE("run " + std::to_string(k) + " mu_static " + std::to_string(mu));
-    if (mu >= tan30) {
+  for (std::size_t k = 0; k < 9; ++k) {
+    const double mu = d.design[k * 2], angle = d.design[k * 2 + 1];
+    SCOPED_TRACE("run " + std::to_string(k) + " mu_static " + std::to_string(mu) + " angle " + std::to_string(angle));
+    if (mu >= std::tan(angle * M_PI / 180.0)) {
       ++failed;
       EXPECT_EQ(d.status[k], -1.0);
       EXPECT_TRUE(Contains(d.messages[k], "mu_static")) << d.messages[k];
@@ -650,10 +665,23 @@ TEST_F(SweepTest, InvalidRunsAreRecordedAndTheOthersComplete) {
       for (const auto& [name, v] : d.results) EXPECT_TRUE(std::isfinite(v[k])) << name;
     }
   }
-  EXPECT_GE(failed, 2);  // LHS over [0.3, 0.7] in 8 strata: at least the top two fail
-  EXPECT_GE(ok, 5);
-  EXPECT_TRUE(Contains(r.err, std::to_string(failed) + " failed of 8 done")) << r.err;
+  EXPECT_EQ(failed, 2);  // mu 0.57 with 24 and 29 deg (tan 0.445, 0.554)
+  EXPECT_EQ(ok, 7);
+  EXPECT_TRUE(Contains(r.err, std::to_string(failed) + " failed of 9 done")) << r.err;
   EXPECT_FALSE(fs::exists(P("f.h5.journal")));
+}
+
+// A range that reaches past the rule at one end is refused before any run.
+TEST_F(SweepTest, ARuleBrokenAtAnEndOfTheRangeIsRefusedUpFront) {
+  std::string text = FrictionStudy("continue");
+  text.replace(text.find("max = 0.57"), 10, "max = 0.70");
+  const std::string study = Write("study.toml", text);
+  const Result r = Run({"sweep", study, "-o", P("r.h5")});
+  EXPECT_EQ(r.rc, 2) << r.err;
+  EXPECT_TRUE(Contains(r.err, "parameter[1] (mu) draft_gears.MT2.buff.mu_static = 0.7")) << r.err;
+  EXPECT_TRUE(Contains(r.err, "tan(wedge_angle_deg)")) << r.err;
+  EXPECT_FALSE(fs::exists(P("r.h5")));
+  EXPECT_FALSE(fs::exists(P("r.h5.journal")));
 }
 
 TEST_F(SweepTest, OnFailureAbortExitsThree) {
