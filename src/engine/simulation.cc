@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <sstream>
+#include <utility>
 
 #include "engine/units.h"
 
@@ -27,13 +28,17 @@ const char* TripStatusName(TripStatus s) {
   return "?";
 }
 
-Workspace::Workspace(const TrainModel& m) {
+Workspace::Workspace(const TrainModel& m) { Resize(m); }
+
+void Workspace::Resize(const TrainModel& m) {
   const std::size_t n = m.n_vehicles(), c = m.n_connections();
   for (auto* a : {&force_N, &accel_mps2, &drive_N, &hold_N, &brake_pressure_Pa, &x1, &v1, &k1x, &k1v, &k2x, &k2v, &k3x, &k3v, &k4x,
                   &k4v, &tri_a, &tri_b, &tri_r, &tri_cp})
     a->assign(n, 0.0);
   for (auto* a : {&delta_m, &delta_rate_mps, &coupler_N, &K_N_per_m, &C_Ns_per_m}) a->assign(c, 0.0);
+  // route hints index the previous model's route: a stale one must not carry over
   route_hint.assign(n, 0);
+  power = p1 = p2 = p3 = PowerTerms{};
 }
 
 TrainState InitialState(const TrainModel& m) {
@@ -190,304 +195,430 @@ bool AllAtRest(const TrainState& s) {
 
 }  // namespace
 
-TripResult RunTrip(const TrainModel& m, TripObserver* observer) {
-  TripResult r;
-  const std::size_t n = m.n_vehicles(), nc = m.n_connections();
-  TrainState s = InitialState(m);
-  Workspace ws(m);
-  const SolverOptions& so = m.solver;
-  const bool adaptive = so.adaptive && so.scheme == IntegrationScheme::kRosenbrock2;
-  const double h_max = so.step_s;
-  const double out_dt = so.output_interval_s, ctl_dt = m.driving.driver.control_interval_s;
+namespace {
+
+// The trip loop. Its members are what one pass of the loop hands to the next; each
+// pass calls the stages in the order written in Run(), every stage working on s_
+// and ws_ in place.
+class TripLoop {
+ public:
+  TripLoop(const TrainModel& m, Workspace& ws, TripObserver* observer);
+  TripResult Run();
+
+ private:
+  // forces (with the Jacobian) at the current state
+  void EvaluateAtState() { EvaluateForces(m_, s_, s_.x.data(), s_.v.data(), s_.t_s, ws_, true); }
+
+  bool StickSlip();
+  void SetControls();
+  void StartBrakeWaves();
+  bool Diverged();
+  void SearchPeaks();
+  void Record(std::size_t i, double F, double d, double pos, double t);
+  void Sample();
+  bool Ended();
+  void ReportProgress();
+  double NextEvent(double t) const;
+  void Advance();
+  void Finish();
+
+  const TrainModel& m_;
+  Workspace& ws_;
+  TripObserver* observer_;
+  const SolverOptions& so_;
+  const std::size_t n_, nc_;
+  const bool adaptive_;
+  const bool time_schedule_;
+  const double h_max_, out_dt_, ctl_dt_, t_eps_;
+
+  TripResult r_;
+  TrainState s_;
   // events the steps land on exactly: samples, driver actions, schedule keys, the end
-  std::int64_t k_out = 0, k_ctl = 0;
-  const bool time_schedule =
-      m.driving.mode == DrivingMode::kSchedule && m.driving.schedule.axis() == ScheduleAxis::kTime;
-  auto next_event = [&](double t) {
-    double e = std::min(static_cast<double>(k_out) * out_dt, so.max_time_s);
-    // every mode lands on the driver's control grid, so a recorded run replayed as a
-    // schedule takes exactly the same steps
-    e = std::min(e, static_cast<double>(k_ctl) * ctl_dt);
-    if (time_schedule) {
-      const auto& keys = m.driving.schedule.keys();
-      auto it = std::upper_bound(keys.begin(), keys.end(), t + 1e-12);
-      if (it != keys.end()) e = std::min(e, *it);
-    }
-    return e;
-  };
-  const double t_eps = 1e-9 * h_max;
-  double h_try = adaptive ? 0.1 * h_max : h_max;  // next step length the controller proposes
-  double last_h = h_max;
-  double last_t = 0.0;
+  std::int64_t k_out_ = 0, k_ctl_ = 0;
+  double h_try_;          // next step length the controller proposes
+  double last_h_;         // length of the step just taken
+  double last_t_ = 0.0;   // time at its end
+  TrainState prev_;       // state at the start of the step just taken
+  bool have_prev_ = false;
+  std::vector<double> prev_force_;  // coupler forces at the previous step
+  // energies at the start, for the ledger
+  double KE0_, PE0_, U0_, front0_;
+  std::chrono::steady_clock::time_point wall_last_;
+};
 
-  Envelopes& env = r.envelopes;
-  env.max_force_N.assign(nc, -INFINITY);
-  env.min_force_N.assign(nc, INFINITY);
-  env.max_deflection_m.assign(nc, -INFINITY);
-  env.min_deflection_m.assign(nc, INFINITY);
-  env.max_abs_acceleration_mps2.assign(n, 0.0);
-  TripSummary& sum = r.summary;
+TripLoop::TripLoop(const TrainModel& m, Workspace& ws, TripObserver* observer)
+    : m_(m),
+      ws_(ws),
+      observer_(observer),
+      so_(m.solver),
+      n_(m.n_vehicles()),
+      nc_(m.n_connections()),
+      adaptive_(so_.adaptive && so_.scheme == IntegrationScheme::kRosenbrock2),
+      time_schedule_(m.driving.mode == DrivingMode::kSchedule &&
+                     m.driving.schedule.axis() == ScheduleAxis::kTime),
+      h_max_(so_.step_s),
+      out_dt_(so_.output_interval_s),
+      ctl_dt_(m.driving.driver.control_interval_s),
+      t_eps_(1e-9 * h_max_),
+      s_(InitialState(m)),
+      h_try_(adaptive_ ? 0.1 * h_max_ : h_max_),
+      last_h_(h_max_),
+      prev_force_(nc_, 0.0) {
+  // nothing of an earlier trip (other model, stale route hints) may reach this one
+  ws_.Resize(m_);
+  Envelopes& env = r_.envelopes;
+  env.max_force_N.assign(nc_, -INFINITY);
+  env.min_force_N.assign(nc_, INFINITY);
+  env.max_deflection_m.assign(nc_, -INFINITY);
+  env.min_deflection_m.assign(nc_, INFINITY);
+  env.max_abs_acceleration_mps2.assign(n_, 0.0);
+  KE0_ = KineticEnergy(m_, s_.v);
+  PE0_ = PotentialEnergy(m_, s_.x);
+  U0_ = StoredGearEnergy(m_, s_.x);
+  front0_ = s_.x[0];
+  wall_last_ = std::chrono::steady_clock::now();
+}
 
-  const double KE0 = KineticEnergy(m, s.v);
-  const double PE0 = PotentialEnergy(m, s.x);
-  const double U0 = StoredGearEnergy(m, s.x);
-  const double front0 = s.x[0];
-  auto wall_last = std::chrono::steady_clock::now();
-
-  // Stick/slip is decided per step: a vehicle held at the start of a step is pinned
-  // for the whole step. If the forces at the end of the step would have broken it
-  // away, the step is redone with the vehicle free, so no impulse is lost (the
-  // two-wagon impact conserves momentum to round-off).
-  TrainState prev;
-  bool have_prev = false;
-  std::vector<double> prev_force(nc, 0.0);  // coupler forces at the previous step
+TripResult TripLoop::Run() {
   for (;;) {
-    if (have_prev) {
-      for (int redo = 0;; ++redo) {
-        EvaluateForces(m, s, s.x.data(), s.v.data(), s.t_s, ws, true);
-        bool broke = false;
-        for (std::size_t i = 0; i < n; ++i) {
-          if (s.stuck[i] && std::abs(ws.drive_N[i]) > ws.hold_N[i]) {
-            prev.stuck[i] = 0;
-            broke = true;
-          }
-        }
-        if (!broke || redo > static_cast<int>(n)) break;
-        s = prev;
-        EvaluateForces(m, s, s.x.data(), s.v.data(), s.t_s, ws, true);
-        Step(m, s, ws, last_h);
-        ++s.step;
-        s.t_s = last_t;
-      }
-    } else {
-      EvaluateForces(m, s, s.x.data(), s.v.data(), s.t_s, ws, true);
-    }
-    // vehicles coming to rest are held by their starting resistance
-    const bool clamped = UpdateStick(m, s, ws, have_prev ? prev.v : s.v);
-    // controls for this step
-    const Controls before = s.controls;
-    const bool act = s.t_s >= static_cast<double>(k_ctl) * ctl_dt - t_eps;
-    if (act) ++k_ctl;
-    if (m.driving.mode == DrivingMode::kSchedule || (m.driving.mode == DrivingMode::kAuto && act)) {
-      switch (m.driving.mode) {
-        case DrivingMode::kNone: s.controls = Controls{}; break;
-        case DrivingMode::kSchedule: {
-          const ControlSchedule& sch = m.driving.schedule;
-          const double key = sch.axis() == ScheduleAxis::kTime ? s.t_s : s.x[0] + 0.5 * m.length_m[0];
-          s.controls = sch.At(key);
-          break;
-        }
-        case DrivingMode::kAuto: s.controls = AutoDrive(m, s.x.data(), s.v.data(), s.t_s, s.driver); break;
-      }
-    }
-    // a new brake-valve command starts its wave along the train, Eqs. (2)-(6)
-    if (m.air_brake.enabled && !(s.controls.brake == s.brake.command)) {
-      const bool was_applied = s.brake.in_emergency || s.brake.applied_reduction_Pa > 0.0;
-      s.brake.last_wave_applied = false;
-      ApplyBrakeCommand(m.air_brake, m.brake_position_m, s.controls.brake, s.t_s, s.brake);
-      if (s.brake.last_wave_applied) {
-        ++sum.brake_applications;
-        if (sum.first_brake_time_s < 0.0) sum.first_brake_time_s = s.t_s;
-        if (!was_applied) {  // a new application, not a graduation
-          sum.last_application_time_s = s.t_s;
-          sum.last_application_position_m = s.x[0] + 0.5 * m.length_m[0];
-        }
-        for (const CylinderState& c : s.brake.cylinders) sum.max_brake_delay_s = std::max(sum.max_brake_delay_s, c.delay_s);
-      }
-    }
-    if (clamped || !(s.controls == before))
-      EvaluateForces(m, s, s.x.data(), s.v.data(), s.t_s, ws, true);
-    r.controls.Append(s.t_s, s.controls);
+    const bool clamped = StickSlip();
+    const Controls before = s_.controls;
+    SetControls();
+    StartBrakeWaves();
+    // forces again when a vehicle was brought to rest or a control moved
+    if (clamped || !(s_.controls == before)) EvaluateAtState();
+    r_.controls.Append(s_.t_s, s_.controls);
+    if (Diverged()) break;
+    SearchPeaks();
+    Sample();
+    if (Ended()) break;
+    ReportProgress();
+    Advance();
+  }
+  Finish();
+  return std::move(r_);
+}
 
-    // divergence guards
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!std::isfinite(s.x[i]) || !std::isfinite(s.v[i]) || !std::isfinite(ws.accel_mps2[i]) ||
-          std::abs(ws.accel_mps2[i]) > m.solver.max_abs_acceleration_mps2) {
-        std::ostringstream os;
-        os << "diverged at t = " << s.t_s << " s: vehicle " << i << " acceleration " << ws.accel_mps2[i]
-           << " m/s^2 (limit solver.max_abs_acceleration_mps2 = " << m.solver.max_abs_acceleration_mps2
-           << "); reduce solver.step_s";
-        r.status = TripStatus::kDiverged;
-        r.message = os.str();
+// Stage: stick/slip. Stick/slip is decided per step: a vehicle held at the start of a
+// step is pinned for the whole step. If the forces at the end of the step would have
+// broken it away, the step is redone with the vehicle free, so no impulse is lost
+// (the two-wagon impact conserves momentum to round-off). Then vehicles coming to
+// rest are held by their starting resistance (UpdateStick). On return ws_ holds the
+// forces at s_ as it was before that clamp; true: a velocity was clamped to zero, so
+// they are stale.
+bool TripLoop::StickSlip() {
+  if (have_prev_) {
+    for (int redo = 0;; ++redo) {
+      EvaluateAtState();
+      bool broke = false;
+      for (std::size_t i = 0; i < n_; ++i) {
+        if (s_.stuck[i] && std::abs(ws_.drive_N[i]) > ws_.hold_N[i]) {
+          prev_.stuck[i] = 0;
+          broke = true;
+        }
+      }
+      if (!broke || redo > static_cast<int>(n_)) break;
+      s_ = prev_;
+      EvaluateAtState();
+      Step(m_, s_, ws_, last_h_);
+      ++s_.step;
+      s_.t_s = last_t_;
+    }
+  } else {
+    EvaluateAtState();
+  }
+  return UpdateStick(m_, s_, ws_, have_prev_ ? prev_.v : s_.v);
+}
+
+// Stage: controls for this step. The driver acts on its control grid; a schedule is
+// read at every step (by time or by lead front position).
+void TripLoop::SetControls() {
+  const bool act = s_.t_s >= static_cast<double>(k_ctl_) * ctl_dt_ - t_eps_;
+  if (act) ++k_ctl_;
+  if (m_.driving.mode == DrivingMode::kSchedule || (m_.driving.mode == DrivingMode::kAuto && act)) {
+    switch (m_.driving.mode) {
+      case DrivingMode::kNone: s_.controls = Controls{}; break;
+      case DrivingMode::kSchedule: {
+        const ControlSchedule& sch = m_.driving.schedule;
+        const double key = sch.axis() == ScheduleAxis::kTime ? s_.t_s : s_.x[0] + 0.5 * m_.length_m[0];
+        s_.controls = sch.At(key);
         break;
       }
+      case DrivingMode::kAuto: s_.controls = AutoDrive(m_, s_.x.data(), s_.v.data(), s_.t_s, s_.driver); break;
     }
-    for (std::size_t i = 0; i < nc && r.status != TripStatus::kDiverged; ++i) {
-      if (!std::isfinite(ws.coupler_N[i]) || std::abs(ws.coupler_N[i]) > m.solver.max_abs_force_N) {
-        std::ostringstream os;
-        os << "diverged at t = " << s.t_s << " s: connection " << i << " force " << ws.coupler_N[i]
-           << " N (limit solver.max_abs_force_kN = " << m.solver.max_abs_force_N / 1000.0 << ")";
-        r.status = TripStatus::kDiverged;
-        r.message = os.str();
-      }
-    }
-    if (r.status == TripStatus::kDiverged) break;
+  }
+}
 
-    // envelopes and extremes; a connection that turned round within the last step
-    // (d(delta)/dt changed sign) has its force peak between the step points, which is
-    // found on the cubic Hermite interpolant of delta over the step
-    auto record = [&](std::size_t i, double F, double d, double pos, double t) {
-      env.max_force_N[i] = std::max(env.max_force_N[i], F);
-      env.min_force_N[i] = std::min(env.min_force_N[i], F);
-      env.max_deflection_m[i] = std::max(env.max_deflection_m[i], d);
-      env.min_deflection_m[i] = std::min(env.min_deflection_m[i], d);
-      if (F > sum.max_draft_force_N) {
-        sum.max_draft_force_N = F;
-        sum.max_draft_connection = static_cast<int>(i);
-        sum.max_draft_position_m = pos;
-        sum.max_draft_time_s = t;
-      }
-      if (-F > sum.max_buff_force_N) {
-        sum.max_buff_force_N = -F;
-        sum.max_buff_connection = static_cast<int>(i);
-        sum.max_buff_position_m = pos;
-        sum.max_buff_time_s = t;
-      }
-    };
-    for (std::size_t i = 0; i < nc && have_prev; ++i) {
-      const double r0 = prev.v[i] - prev.v[i + 1], r1 = ws.delta_rate_mps[i];
-      if (!(r0 * r1 < 0.0)) continue;
-      // only where the step could hold a new extreme of this connection
-      const double F0 = prev_force[i], F1 = ws.coupler_N[i];
-      const double dF = std::abs(F1 - F0) + 0.1 * std::max(std::abs(F0), std::abs(F1)) + 1.0;
-      if (std::max(F0, F1) + dF < env.max_force_N[i] && std::min(F0, F1) - dF > env.min_force_N[i]) continue;
-      const double d0 = prev.x[i] - prev.x[i + 1] - m.spacing_m[i], d1 = ws.delta_m[i];
-      const double h = last_h;
-      for (int k = 1; k < 16; ++k) {
-        const double u = k / 16.0;
-        const double h00 = 2 * u * u * u - 3 * u * u + 1, h10 = u * u * u - 2 * u * u + u;
-        const double h01 = -2 * u * u * u + 3 * u * u, h11 = u * u * u - u * u;
-        const double d = h00 * d0 + h10 * h * r0 + h01 * d1 + h11 * h * r1;
-        const double rate = ((6 * u * u - 6 * u) * d0 + (3 * u * u - 4 * u + 1) * h * r0 +
-                             (-6 * u * u + 6 * u) * d1 + (3 * u * u - 2 * u) * h * r1) / h;
-        const double F = EvaluateConnection(m.connections[i], d, rate).F_N;
-        record(i, F, d, 0.5 * (s.x[i] + s.x[i + 1]), s.t_s - (1.0 - u) * h);
-      }
+// Stage: brake waves. A new brake-valve command starts its wave along the train,
+// Eqs. (2)-(6); applications are counted in the summary (first and last application,
+// longest delay).
+void TripLoop::StartBrakeWaves() {
+  if (!m_.air_brake.enabled || s_.controls.brake == s_.brake.command) return;
+  TripSummary& sum = r_.summary;
+  const bool was_applied = s_.brake.in_emergency || s_.brake.applied_reduction_Pa > 0.0;
+  s_.brake.last_wave_applied = false;
+  ApplyBrakeCommand(m_.air_brake, m_.brake_position_m, s_.controls.brake, s_.t_s, s_.brake);
+  if (s_.brake.last_wave_applied) {
+    ++sum.brake_applications;
+    if (sum.first_brake_time_s < 0.0) sum.first_brake_time_s = s_.t_s;
+    if (!was_applied) {  // a new application, not a graduation
+      sum.last_application_time_s = s_.t_s;
+      sum.last_application_position_m = s_.x[0] + 0.5 * m_.length_m[0];
     }
-    for (std::size_t i = 0; i < nc; ++i) {
-      const double F = ws.coupler_N[i], d = ws.delta_m[i];
-      record(i, F, d, 0.5 * (s.x[i] + s.x[i + 1]), s.t_s);
-      prev_force[i] = F;
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-      const double a = std::abs(ws.accel_mps2[i]);
-      env.max_abs_acceleration_mps2[i] = std::max(env.max_abs_acceleration_mps2[i], a);
-      if (a > sum.max_abs_acceleration_mps2) {
-        sum.max_abs_acceleration_mps2 = a;
-        sum.max_acceleration_vehicle = static_cast<int>(i);
-      }
-      sum.max_speed_mps = std::max(sum.max_speed_mps, std::abs(s.v[i]));
-      sum.max_cylinder_pressure_Pa = std::max(sum.max_cylinder_pressure_Pa, ws.brake_pressure_Pa[i]);
-      const double limit = m.route.SpeedLimitIn(m.route.Segment(s.x[i], ws.route_hint[i]));
-      sum.max_overspeed_mps = std::max(sum.max_overspeed_mps, std::abs(s.v[i]) - limit);
-    }
+    for (const CylinderState& c : s_.brake.cylinders) sum.max_brake_delay_s = std::max(sum.max_brake_delay_s, c.delay_s);
+  }
+}
 
-    if (s.t_s >= static_cast<double>(k_out) * out_dt - t_eps) {
-      ++k_out;
-      if (observer) observer->OnSample(m, s, ws);
-    }
-
-    // end conditions
-    const double front = s.x[0] + 0.5 * m.length_m[0];
-    if (front >= m.route.end_m()) {
-      r.status = TripStatus::kCompleted;
-      r.message = "lead reached the end of the route";
-      break;
-    }
-    if (m.driving.mode == DrivingMode::kAuto && s.driver.stopping && AllAtRest(s)) {
-      r.status = TripStatus::kStopped;
-      r.message = "train stopped at the end of the route";
-      break;
-    }
-    // a schedule ends when the train, having moved, has come to rest with no traction
-    // after its last key (a replayed recording therefore ends where the run stopped);
-    // a train that never moves (a brake rig) runs to solver.max_time_s
-    const bool past_last_key =
-        m.driving.mode == DrivingMode::kSchedule &&
-        (time_schedule ? s.t_s >= m.driving.schedule.keys().back() : front >= m.driving.schedule.keys().back());
-    if (past_last_key && sum.max_speed_mps > 0.1 && s.controls.traction == 0.0 && AllAtRest(s)) {
-      r.status = TripStatus::kStopped;
-      r.message = "train at rest after the last schedule entry";
-      break;
-    }
-    if (s.t_s >= so.max_time_s - t_eps) {
-      r.status = TripStatus::kTimeLimit;
-      r.message = "reached solver.max_time_s";
-      break;
-    }
-    if (observer) {
-      const auto now = std::chrono::steady_clock::now();
-      if (now - wall_last > std::chrono::seconds(1)) {
-        wall_last = now;
-        const double by_route = (front - m.initial.front_position_m) /
-                                std::max(1.0, m.route.end_m() - m.initial.front_position_m);
-        const double by_time = s.t_s / m.solver.max_time_s;
-        observer->OnProgress(std::clamp(std::max(by_route, by_time), 0.0, 1.0), s);
-      }
-    }
-
-    // advance: one step (adaptive: repeated with a shorter step until its local error
-    // is within tolerance), landing exactly on the next event
-    prev = s;
-    have_prev = true;
-    const double t_next = next_event(s.t_s);
-    for (;;) {
-      double h = std::min(h_try, h_max);
-      bool lands = false;
-      if (s.t_s + h >= t_next - t_eps) {
-        h = t_next - s.t_s;
-        lands = true;
-      }
-      const double err = Step(m, s, ws, h);
-      if (adaptive && err > 1.0 && h > so.min_step_s) {
-        // reject: restore and retry with a shorter step (order-2 controller)
-        h_try = std::max(so.min_step_s, h * std::max(0.2, 0.9 / std::sqrt(err)));
-        s = prev;
-        EvaluateForces(m, s, s.x.data(), s.v.data(), s.t_s, ws, true);
-        continue;
-      }
-      if (adaptive) {
-        const double grow = err > 0.0 ? std::min(2.0, 0.9 / std::sqrt(err)) : 2.0;
-        if (!lands || grow < 1.0) h_try = std::max(so.min_step_s, h * grow);
-      }
-      last_h = h;
-      last_t = lands ? t_next : s.t_s + h;
-      s.t_s = last_t;
-      ++s.step;
+// Stage: divergence guards. Non-finite states, accelerations or coupler forces above
+// the solver limits end the trip as diverged (true), with the first offender named.
+bool TripLoop::Diverged() {
+  for (std::size_t i = 0; i < n_; ++i) {
+    if (!std::isfinite(s_.x[i]) || !std::isfinite(s_.v[i]) || !std::isfinite(ws_.accel_mps2[i]) ||
+        std::abs(ws_.accel_mps2[i]) > m_.solver.max_abs_acceleration_mps2) {
+      std::ostringstream os;
+      os << "diverged at t = " << s_.t_s << " s: vehicle " << i << " acceleration " << ws_.accel_mps2[i]
+         << " m/s^2 (limit solver.max_abs_acceleration_mps2 = " << m_.solver.max_abs_acceleration_mps2
+         << "); reduce solver.step_s";
+      r_.status = TripStatus::kDiverged;
+      r_.message = os.str();
       break;
     }
   }
-  // final sample so histories end at the last state
-  if (observer && r.status != TripStatus::kDiverged && s.t_s > static_cast<double>(k_out - 1) * out_dt + t_eps)
-    observer->OnSample(m, s, ws);
+  for (std::size_t i = 0; i < nc_ && r_.status != TripStatus::kDiverged; ++i) {
+    if (!std::isfinite(ws_.coupler_N[i]) || std::abs(ws_.coupler_N[i]) > m_.solver.max_abs_force_N) {
+      std::ostringstream os;
+      os << "diverged at t = " << s_.t_s << " s: connection " << i << " force " << ws_.coupler_N[i]
+         << " N (limit solver.max_abs_force_kN = " << m_.solver.max_abs_force_N / 1000.0 << ")";
+      r_.status = TripStatus::kDiverged;
+      r_.message = os.str();
+    }
+  }
+  return r_.status == TripStatus::kDiverged;
+}
 
-  r.final_brake = s.brake;
-  sum.trip_time_s = s.t_s;
-  sum.distance_m = s.x[0] - front0;
-  if (r.status == TripStatus::kStopped && sum.last_application_time_s >= 0.0)
-    sum.stopping_distance_m = s.x[0] + 0.5 * m.length_m[0] - sum.last_application_position_m;
-  sum.steps = s.step;
-  for (std::size_t i = 0; i < nc; ++i) {
+// One value of connection i (force F, deflection d) at route position pos and time t
+// into its envelope and into the trip's draft and buff maxima.
+void TripLoop::Record(std::size_t i, double F, double d, double pos, double t) {
+  Envelopes& env = r_.envelopes;
+  TripSummary& sum = r_.summary;
+  env.max_force_N[i] = std::max(env.max_force_N[i], F);
+  env.min_force_N[i] = std::min(env.min_force_N[i], F);
+  env.max_deflection_m[i] = std::max(env.max_deflection_m[i], d);
+  env.min_deflection_m[i] = std::min(env.min_deflection_m[i], d);
+  if (F > sum.max_draft_force_N) {
+    sum.max_draft_force_N = F;
+    sum.max_draft_connection = static_cast<int>(i);
+    sum.max_draft_position_m = pos;
+    sum.max_draft_time_s = t;
+  }
+  if (-F > sum.max_buff_force_N) {
+    sum.max_buff_force_N = -F;
+    sum.max_buff_connection = static_cast<int>(i);
+    sum.max_buff_position_m = pos;
+    sum.max_buff_time_s = t;
+  }
+}
+
+// Stage: peak search. Envelopes and extremes; a connection that turned round within
+// the last step (d(delta)/dt changed sign) has its force peak between the step points,
+// which is found on the cubic Hermite interpolant of delta over the step. Then the
+// step point itself, and the per-vehicle extremes (acceleration, speed, overspeed,
+// cylinder pressure).
+void TripLoop::SearchPeaks() {
+  Envelopes& env = r_.envelopes;
+  TripSummary& sum = r_.summary;
+  for (std::size_t i = 0; i < nc_ && have_prev_; ++i) {
+    const double r0 = prev_.v[i] - prev_.v[i + 1], r1 = ws_.delta_rate_mps[i];
+    if (!(r0 * r1 < 0.0)) continue;
+    // only where the step could hold a new extreme of this connection
+    const double F0 = prev_force_[i], F1 = ws_.coupler_N[i];
+    const double dF = std::abs(F1 - F0) + 0.1 * std::max(std::abs(F0), std::abs(F1)) + 1.0;
+    if (std::max(F0, F1) + dF < env.max_force_N[i] && std::min(F0, F1) - dF > env.min_force_N[i]) continue;
+    const double d0 = prev_.x[i] - prev_.x[i + 1] - m_.spacing_m[i], d1 = ws_.delta_m[i];
+    const double h = last_h_;
+    for (int k = 1; k < 16; ++k) {
+      const double u = k / 16.0;
+      const double h00 = 2 * u * u * u - 3 * u * u + 1, h10 = u * u * u - 2 * u * u + u;
+      const double h01 = -2 * u * u * u + 3 * u * u, h11 = u * u * u - u * u;
+      const double d = h00 * d0 + h10 * h * r0 + h01 * d1 + h11 * h * r1;
+      const double rate = ((6 * u * u - 6 * u) * d0 + (3 * u * u - 4 * u + 1) * h * r0 +
+                           (-6 * u * u + 6 * u) * d1 + (3 * u * u - 2 * u) * h * r1) / h;
+      const double F = EvaluateConnection(m_.connections[i], d, rate).F_N;
+      Record(i, F, d, 0.5 * (s_.x[i] + s_.x[i + 1]), s_.t_s - (1.0 - u) * h);
+    }
+  }
+  for (std::size_t i = 0; i < nc_; ++i) {
+    const double F = ws_.coupler_N[i], d = ws_.delta_m[i];
+    Record(i, F, d, 0.5 * (s_.x[i] + s_.x[i + 1]), s_.t_s);
+    prev_force_[i] = F;
+  }
+  for (std::size_t i = 0; i < n_; ++i) {
+    const double a = std::abs(ws_.accel_mps2[i]);
+    env.max_abs_acceleration_mps2[i] = std::max(env.max_abs_acceleration_mps2[i], a);
+    if (a > sum.max_abs_acceleration_mps2) {
+      sum.max_abs_acceleration_mps2 = a;
+      sum.max_acceleration_vehicle = static_cast<int>(i);
+    }
+    sum.max_speed_mps = std::max(sum.max_speed_mps, std::abs(s_.v[i]));
+    sum.max_cylinder_pressure_Pa = std::max(sum.max_cylinder_pressure_Pa, ws_.brake_pressure_Pa[i]);
+    const double limit = m_.route.SpeedLimitIn(m_.route.Segment(s_.x[i], ws_.route_hint[i]));
+    sum.max_overspeed_mps = std::max(sum.max_overspeed_mps, std::abs(s_.v[i]) - limit);
+  }
+}
+
+// Stage: sampling. The observer sees the state (and ws_ with its forces) at t = 0 and
+// at every output interval; the steps land on those times exactly.
+void TripLoop::Sample() {
+  if (s_.t_s >= static_cast<double>(k_out_) * out_dt_ - t_eps_) {
+    ++k_out_;
+    if (observer_) observer_->OnSample(m_, s_, ws_);
+  }
+}
+
+// Stage: end conditions. Sets the status and message and returns true when the trip
+// is over.
+bool TripLoop::Ended() {
+  const double front = s_.x[0] + 0.5 * m_.length_m[0];
+  if (front >= m_.route.end_m()) {
+    r_.status = TripStatus::kCompleted;
+    r_.message = "lead reached the end of the route";
+    return true;
+  }
+  if (m_.driving.mode == DrivingMode::kAuto && s_.driver.stopping && AllAtRest(s_)) {
+    r_.status = TripStatus::kStopped;
+    r_.message = "train stopped at the end of the route";
+    return true;
+  }
+  // a schedule ends when the train, having moved, has come to rest with no traction
+  // after its last key (a replayed recording therefore ends where the run stopped);
+  // a train that never moves (a brake rig) runs to solver.max_time_s
+  const bool past_last_key =
+      m_.driving.mode == DrivingMode::kSchedule &&
+      (time_schedule_ ? s_.t_s >= m_.driving.schedule.keys().back() : front >= m_.driving.schedule.keys().back());
+  if (past_last_key && r_.summary.max_speed_mps > 0.1 && s_.controls.traction == 0.0 && AllAtRest(s_)) {
+    r_.status = TripStatus::kStopped;
+    r_.message = "train at rest after the last schedule entry";
+    return true;
+  }
+  if (s_.t_s >= so_.max_time_s - t_eps_) {
+    r_.status = TripStatus::kTimeLimit;
+    r_.message = "reached solver.max_time_s";
+    return true;
+  }
+  return false;
+}
+
+// Part of sampling: about once a wall second, the observer hears the fraction done
+// (of the route or of solver.max_time_s, whichever is further).
+void TripLoop::ReportProgress() {
+  if (!observer_) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (now - wall_last_ > std::chrono::seconds(1)) {
+    wall_last_ = now;
+    const double front = s_.x[0] + 0.5 * m_.length_m[0];
+    const double by_route = (front - m_.initial.front_position_m) /
+                            std::max(1.0, m_.route.end_m() - m_.initial.front_position_m);
+    const double by_time = s_.t_s / m_.solver.max_time_s;
+    observer_->OnProgress(std::clamp(std::max(by_route, by_time), 0.0, 1.0), s_);
+  }
+}
+
+// The next time a step must land on: a sample, the end, the driver's control grid or
+// (time schedules) the next key after t.
+double TripLoop::NextEvent(double t) const {
+  double e = std::min(static_cast<double>(k_out_) * out_dt_, so_.max_time_s);
+  // every mode lands on the driver's control grid, so a recorded run replayed as a
+  // schedule takes exactly the same steps
+  e = std::min(e, static_cast<double>(k_ctl_) * ctl_dt_);
+  if (time_schedule_) {
+    const auto& keys = m_.driving.schedule.keys();
+    auto it = std::upper_bound(keys.begin(), keys.end(), t + 1e-12);
+    if (it != keys.end()) e = std::min(e, *it);
+  }
+  return e;
+}
+
+// Stage: step control. Advance: one step (adaptive: repeated with a shorter step until
+// its local error is within tolerance), landing exactly on the next event. prev_ keeps
+// the state the step started from, for the breakaway redo and the peak search.
+void TripLoop::Advance() {
+  prev_ = s_;
+  have_prev_ = true;
+  const double t_next = NextEvent(s_.t_s);
+  for (;;) {
+    double h = std::min(h_try_, h_max_);
+    bool lands = false;
+    if (s_.t_s + h >= t_next - t_eps_) {
+      h = t_next - s_.t_s;
+      lands = true;
+    }
+    const double err = Step(m_, s_, ws_, h);
+    if (adaptive_ && err > 1.0 && h > so_.min_step_s) {
+      // reject: restore and retry with a shorter step (order-2 controller)
+      h_try_ = std::max(so_.min_step_s, h * std::max(0.2, 0.9 / std::sqrt(err)));
+      s_ = prev_;
+      EvaluateAtState();
+      continue;
+    }
+    if (adaptive_) {
+      const double grow = err > 0.0 ? std::min(2.0, 0.9 / std::sqrt(err)) : 2.0;
+      if (!lands || grow < 1.0) h_try_ = std::max(so_.min_step_s, h * grow);
+    }
+    last_h_ = h;
+    last_t_ = lands ? t_next : s_.t_s + h;
+    s_.t_s = last_t_;
+    ++s_.step;
+    break;
+  }
+}
+
+// After the loop: the final sample, the summary totals, envelopes of connections that
+// never saw a finite value set to zero, and the energy ledger.
+void TripLoop::Finish() {
+  // final sample so histories end at the last state
+  if (observer_ && r_.status != TripStatus::kDiverged &&
+      s_.t_s > static_cast<double>(k_out_ - 1) * out_dt_ + t_eps_)
+    observer_->OnSample(m_, s_, ws_);
+
+  TripSummary& sum = r_.summary;
+  Envelopes& env = r_.envelopes;
+  r_.final_brake = s_.brake;
+  sum.trip_time_s = s_.t_s;
+  sum.distance_m = s_.x[0] - front0_;
+  if (r_.status == TripStatus::kStopped && sum.last_application_time_s >= 0.0)
+    sum.stopping_distance_m = s_.x[0] + 0.5 * m_.length_m[0] - sum.last_application_position_m;
+  sum.steps = s_.step;
+  for (std::size_t i = 0; i < nc_; ++i) {
     if (!std::isfinite(env.max_force_N[i])) env.max_force_N[i] = env.min_force_N[i] = 0.0;
     if (!std::isfinite(env.max_deflection_m[i])) env.max_deflection_m[i] = env.min_deflection_m[i] = 0.0;
   }
 
   // energy ledger, Eqs. (7)-(9)
-  EnergyLedger& E = r.energy;
-  const WorkIntegrals& w = s.work;
+  EnergyLedger& E = r_.energy;
+  const WorkIntegrals& w = s_.work;
   E.traction = w.traction;
   E.dynamic_brake = w.dynamic_brake;
   E.propulsion_resistance = w.propulsion;
   E.curving_resistance = w.curving;
   E.air_brake = w.air_brake;
-  E.gravitational = PotentialEnergy(m, s.x) - PE0;
-  E.kinetic = KineticEnergy(m, s.v) - KE0;
-  E.draft_gear_stored = StoredGearEnergy(m, s.x) - U0;
+  E.gravitational = PotentialEnergy(m_, s_.x) - PE0_;
+  E.kinetic = KineticEnergy(m_, s_.v) - KE0_;
+  E.draft_gear_stored = StoredGearEnergy(m_, s_.x) - U0_;
   E.draft_gear = w.gear - E.draft_gear_stored;
   E.balance_residual = E.traction - (E.dynamic_brake + E.propulsion_resistance + E.curving_resistance +
                                      E.air_brake + E.gravitational + E.kinetic + E.draft_gear +
                                      E.draft_gear_stored);
-  return r;
+}
+
+}  // namespace
+
+TripResult RunTrip(const TrainModel& m, Workspace& ws, TripObserver* observer) {
+  return TripLoop(m, ws, observer).Run();
+}
+
+TripResult RunTrip(const TrainModel& m, TripObserver* observer) {
+  Workspace ws;  // sized by the run
+  return RunTrip(m, ws, observer);
 }
 
 }  // namespace haulsim

@@ -1,8 +1,9 @@
 // Single-trip simulation: state, workspace, step, and the trip loop.
 //
 // Step(model, state, workspace) advances one solver step; nothing is allocated
-// inside it. RunTrip drives the loop: driver or schedule, sampling for histories,
-// envelopes, divergence guards, end conditions, energy ledger.
+// inside it. RunTrip drives the loop, one named stage after another (stick/slip,
+// controls, brake waves, divergence guards, peak search, sampling, end conditions,
+// step control; see simulation.cc), and closes the energy ledger.
 #pragma once
 
 #include <cstdint>
@@ -37,9 +38,15 @@ struct PowerTerms {
   double gear_loading = 0.0;   // part of `gear` with F d(delta)/dt > 0
 };
 
-// Per-thread scratch, sized once from the model.
+// Per-thread scratch, sized from the model. One workspace can serve many trips, of
+// one model or of several: RunTrip(m, ws, ...) calls Resize(m) before it starts.
 struct Workspace {
+  Workspace() = default;  // empty; RunTrip(m, ws, ...) sizes it
   explicit Workspace(const TrainModel& m);
+  // Sizes every array to m and fills it with zeros, so the workspace is in the same
+  // state as a new Workspace(m) (route hints included). Vectors keep their capacity:
+  // nothing is allocated unless m has more vehicles than the workspace held before.
+  void Resize(const TrainModel& m);
   // force evaluation outputs (vehicles)
   std::vector<double> force_N, accel_mps2, drive_N, hold_N, brake_pressure_Pa;
   // force evaluation outputs (connections)
@@ -128,6 +135,15 @@ class TripObserver {
   virtual void OnProgress(double /*fraction*/, const TrainState& /*s*/) {}
 };
 
+// Runs one trip of m from m.initial until the lead reaches the route end, the train
+// stops, solver.max_time_s passes or the solution diverges.
+//
+// The caller's workspace is resized to m and reset first (Workspace::Resize), so one
+// workspace reused over many trips (say, the evaluations of a calibration) gives
+// results bit-identical to a fresh one and is not reallocated once it has held the
+// largest model.
+TripResult RunTrip(const TrainModel& m, Workspace& ws, TripObserver* observer = nullptr);
+// The same with a workspace of its own.
 TripResult RunTrip(const TrainModel& m, TripObserver* observer = nullptr);
 
 }  // namespace haulsim
