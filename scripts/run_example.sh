@@ -7,5 +7,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 mkdir -p results
-build/haulsim sweep studies/quickstart/sweep.toml -o results/quickstart.h5 --overwrite
+# exit 3: some runs failed (reported by reason); the file is complete and plots fine
+build/haulsim sweep studies/quickstart/sweep.toml -o results/quickstart.h5 --overwrite || [ $? -eq 3 ]
 /usr/bin/python3 scripts/plot_sweep.py results/quickstart.h5 -o results/quickstart

@@ -10,7 +10,7 @@
 
 namespace haulsim::app {
 
-int SweepCommand(const SweepArgs& a) {
+int SweepCommand(const SweepArgs& a, sweep::SweepOutcome* outcome) {
   sweep::RunPlan plan;
   try {
     plan = sweep::MakePlan(io::LoadStudy(a.study, a.overrides));
@@ -24,6 +24,7 @@ int SweepCommand(const SweepArgs& a) {
   o.resume = a.resume;
   o.overwrite = a.overwrite;
   o.quiet = a.quiet;
+  o.report_failures = a.report_failures;
   if (!a.shard.empty()) {
     int k = 0, n = 0;
     char extra = 0;
@@ -35,7 +36,7 @@ int SweepCommand(const SweepArgs& a) {
     o.shards = n;
   }
   try {
-    return sweep::RunSweep(plan, o);
+    return sweep::RunSweep(plan, o, outcome);
   } catch (const io::Hdf5Error& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 4;

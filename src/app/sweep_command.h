@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "sweep/sweep.h"
+
 namespace haulsim::app {
 
 struct SweepArgs {
@@ -15,8 +17,11 @@ struct SweepArgs {
   bool quiet = false;
   std::vector<std::string> overrides;
   std::string shard;  // "k/N"
+  bool report_failures = true;  // false: leave the failure report to a later merge (MPI ranks)
 };
 
-int SweepCommand(const SweepArgs& args);
+// Returns the exit code (sweep::RunSweep); `outcome`, if given, tells whether the file
+// (of the shard) is complete.
+int SweepCommand(const SweepArgs& args, sweep::SweepOutcome* outcome = nullptr);
 
 }  // namespace haulsim::app

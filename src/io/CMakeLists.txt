@@ -4,6 +4,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 add_library(haulsim_io
   hdf5_file.cc
   trip_file.cc
+  outputs.cc
   csv.cc
   layout.cc
   scenario.cc

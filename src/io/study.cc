@@ -7,27 +7,12 @@
 #include <set>
 
 #include "io/layout.h"
+#include "io/outputs.h"
 #include "io/scenario.h"
 #include "io/toml_reader.h"
 
 namespace haulsim::io {
 namespace fs = std::filesystem;
-
-const std::vector<OutputInfo>& AvailableOutputs() {
-  static const std::vector<OutputInfo> kOutputs = {
-      {"max_draft_force", "N"},       {"max_buff_force", "N"},
-      {"max_abs_acceleration", "m/s^2"}, {"trip_time", "s"},
-      {"distance", "m"},              {"max_speed", "m/s"},
-      {"max_overspeed", "m/s"},       {"stopping_distance", "m"},
-      {"max_brake_delay", "s"},       {"max_cylinder_pressure", "Pa"},
-      {"traction", "J"},              {"dynamic_brake", "J"},
-      {"propulsion_resistance", "J"}, {"curving_resistance", "J"},
-      {"air_brake", "J"},             {"gravitational", "J"},
-      {"kinetic", "J"},               {"draft_gear", "J"},
-      {"balance_residual", "J"},
-  };
-  return kOutputs;
-}
 
 bool LimitUnitFactor(const std::string& unit, double* factor) {
   static const std::map<std::string, double> kUnits = {
@@ -54,19 +39,20 @@ LimitSpec ParseLimit(const std::string& text, const std::string& where) {
       {"N", {"", "N", "kN", "MN"}}, {"m/s^2", {"", "m/s^2", "g"}}, {"s", {"", "s", "min", "h"}},
       {"m", {"", "m", "km"}},       {"m/s", {"", "m/s", "km/h"}},  {"Pa", {"", "Pa", "kPa"}},
       {"J", {"", "J", "kJ", "MJ", "kWh"}}};
-  bool known = false, fits = false;
-  for (const OutputInfo& o : AvailableOutputs()) {
-    if (name != o.name) continue;
-    known = true;
-    for (const std::string& u : kCompatible.at(o.units)) fits = fits || u == unit;
+  const OutputSpec* output = FindSweepOutput(name);
+  bool fits = false;
+  if (output) {
+    const auto it = kCompatible.find(output->units);  // a unit not listed: only SI or none
+    fits = unit.empty() || unit == output->units;
+    if (it != kCompatible.end())
+      for (const std::string& u : it->second) fits = fits || u == unit;
   }
   double factor = 1.0;
-  if (!parsed || !known || op != "<=" || !std::isfinite(v) || !LimitUnitFactor(unit, &factor) || !fits) {
-    std::string names;
-    for (const OutputInfo& o : AvailableOutputs()) names += (names.empty() ? "" : ", ") + std::string(o.name);
+  if (!parsed || !output || op != "<=" || !std::isfinite(v) || !LimitUnitFactor(unit, &factor) || !fits) {
     throw InputError(where + ": limit \"" + text +
                      "\" is not understood: write \"<output> <= <number> <unit>\", e.g. \"max_buff_force <= 2250 kN\"; "
-                     "outputs: " + names + "; units: N, kN, MN, m/s^2, g, m, km, s, min, h, J, kJ, MJ, kWh, m/s, km/h, Pa, kPa");
+                     "outputs: " + SweepOutputNames() +
+                     "; units: N, kN, MN, m/s^2, g, m, km, s, min, h, J, kJ, MJ, kWh, m/s, km/h, Pa, kPa");
   }
   return LimitSpec{name, v * factor, text};
 }
@@ -135,17 +121,12 @@ StudySpec LoadStudyText(const std::string& text, const std::string& path, const 
       if (!n->is_array()) top.Fail(n, "outputs", "must be an array of output names");
       for (const auto& e : *n->as_array()) {
         const std::string name = e.value<std::string>().value_or("");
-        bool known = false;
-        std::string names;
-        for (const OutputInfo& o : AvailableOutputs()) {
-          known = known || name == o.name;
-          names += (names.empty() ? "" : ", ") + std::string(o.name);
-        }
-        if (!known) top.Fail(n, "outputs", "has an unknown output \"" + name + "\" (allowed: " + names + ")");
+        if (!FindSweepOutput(name))
+          top.Fail(n, "outputs", "has an unknown output \"" + name + "\" (allowed: " + SweepOutputNames() + ")");
         st.outputs.push_back(name);
       }
     } else {
-      for (const OutputInfo& o : AvailableOutputs()) st.outputs.push_back(o.name);
+      for (const OutputSpec* o : SweepOutputs()) st.outputs.push_back(o->name);
     }
     for (const std::string& o : st.outputs) arr.push_back(o);
     top.Ignore("outputs");
@@ -171,9 +152,9 @@ StudySpec LoadStudyText(const std::string& text, const std::string& path, const 
     st.keep_worst = h.Int("worst", 0, 0, 100000);
     st.keep_all = h.Bool("all", false);
     st.worst_by = h.Str("worst_by", "max_buff_force");
-    bool known = false;
-    for (const OutputInfo& o : AvailableOutputs()) known = known || st.worst_by == o.name;
-    if (!known) h.Fail(h.Node("worst_by"), "worst_by", "= \"" + st.worst_by + "\" is not an output name");
+    if (!FindSweepOutput(st.worst_by))
+      h.Fail(h.Node("worst_by"), "worst_by",
+             "= \"" + st.worst_by + "\" is not an output name (allowed: " + SweepOutputNames() + ")");
     if (st.keep_worst > 0 && std::find(st.outputs.begin(), st.outputs.end(), st.worst_by) == st.outputs.end())
       h.Fail(h.Node("worst_by"), "worst_by", "= \"" + st.worst_by + "\" is not in the study's outputs");
     st.history_interval_s = h.Num("interval_s", 1.0, 0, 3600, "s", true);

@@ -43,7 +43,7 @@ struct StudySpec {
   int grid_levels = 3;
   std::uint64_t seed = 1;
   std::vector<ParameterSpec> parameters;
-  std::vector<std::string> outputs;  // scalar outputs to store (default: all)
+  std::vector<std::string> outputs;  // sweep outputs to store (io/outputs.h; default: all)
   std::vector<LimitSpec> limits;
   std::string on_failure = "continue";  // or "abort"
   // kept histories
@@ -54,14 +54,6 @@ struct StudySpec {
   double history_interval_s = 1.0;
   std::string resolved_toml;          // every value in force
 };
-
-// The scalar outputs a run can report (names as in the trip file's /summary and
-// /energy), with their SI units.
-struct OutputInfo {
-  const char* name;
-  const char* units;
-};
-const std::vector<OutputInfo>& AvailableOutputs();
 
 // The SI factor of a limit unit ("kN" -> 1e3, "g" -> 9.80665, "" -> 1); false if unknown.
 bool LimitUnitFactor(const std::string& unit, double* factor);

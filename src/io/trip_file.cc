@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "io/hdf5_file.h"
+#include "io/outputs.h"
 
 namespace haulsim::io {
 
@@ -247,29 +248,14 @@ void TripFileWriter::Commit(const TrainModel& m, const TripResult& r) {
   if (!w.open()) throw std::logic_error("TripFileWriter::Commit after Commit or Abandon");
   H5File& f = *w.open();
 
-  // summary
-  const TripSummary& s = r.summary;
-  f.WriteScalar(w.P("/summary/max_draft_force"), s.max_draft_force_N, "N");
-  f.WriteScalarInt(w.P("/summary/max_draft_connection"), s.max_draft_connection, "1");
-  f.WriteScalar(w.P("/summary/max_draft_position"), s.max_draft_position_m, "m");
-  f.WriteScalar(w.P("/summary/max_draft_time"), s.max_draft_time_s, "s");
-  f.WriteScalar(w.P("/summary/max_buff_force"), s.max_buff_force_N, "N");
-  f.WriteScalarInt(w.P("/summary/max_buff_connection"), s.max_buff_connection, "1");
-  f.WriteScalar(w.P("/summary/max_buff_position"), s.max_buff_position_m, "m");
-  f.WriteScalar(w.P("/summary/max_buff_time"), s.max_buff_time_s, "s");
-  f.WriteScalar(w.P("/summary/max_abs_acceleration"), s.max_abs_acceleration_mps2, "m/s^2");
-  f.WriteScalarInt(w.P("/summary/max_acceleration_vehicle"), s.max_acceleration_vehicle, "1");
-  f.WriteScalar(w.P("/summary/max_speed"), s.max_speed_mps, "m/s");
-  f.WriteScalar(w.P("/summary/max_overspeed"), s.max_overspeed_mps, "m/s");
-  f.WriteScalar(w.P("/summary/trip_time"), s.trip_time_s, "s");
-  f.WriteScalar(w.P("/summary/distance"), s.distance_m, "m");
-  f.WriteScalarInt(w.P("/summary/steps"), s.steps, "1");
-  f.WriteScalar(w.P("/summary/first_brake_time"), s.first_brake_time_s, "s");
-  f.WriteScalar(w.P("/summary/stopping_distance"), s.stopping_distance_m, "m");
-  f.WriteScalar(w.P("/summary/last_application_time"), s.last_application_time_s, "s");
-  f.WriteScalar(w.P("/summary/max_brake_delay"), s.max_brake_delay_s, "s");
-  f.WriteScalar(w.P("/summary/max_cylinder_pressure"), s.max_cylinder_pressure_Pa, "Pa");
-  f.WriteScalarInt(w.P("/summary/brake_applications"), s.brake_applications, "1");
+  // /summary and /energy: every scalar of the catalogue (io/outputs.h)
+  for (const OutputSpec& o : TripScalars()) {
+    const double v = o.value(r);
+    if (o.integer)
+      f.WriteScalarInt(w.P(o.h5_path), static_cast<std::int64_t>(v), o.units);
+    else
+      f.WriteScalar(w.P(o.h5_path), v, o.units);
+  }
 
   // air brake: signal sources, and each vehicle's delay and charging rate at the
   // last command (Eqs. (3) and (5))
@@ -295,19 +281,6 @@ void TripFileWriter::Commit(const TrainModel& m, const TripResult& r) {
   }
   f.SetAttr(w.P("/"), "trip_status", TripStatusName(r.status));
   f.SetAttr(w.P("/"), "trip_message", r.message);
-
-  // energy ledger
-  const EnergyLedger& e = r.energy;
-  f.WriteScalar(w.P("/energy/traction"), e.traction, "J");
-  f.WriteScalar(w.P("/energy/dynamic_brake"), e.dynamic_brake, "J");
-  f.WriteScalar(w.P("/energy/propulsion_resistance"), e.propulsion_resistance, "J");
-  f.WriteScalar(w.P("/energy/curving_resistance"), e.curving_resistance, "J");
-  f.WriteScalar(w.P("/energy/air_brake"), e.air_brake, "J");
-  f.WriteScalar(w.P("/energy/gravitational"), e.gravitational, "J");
-  f.WriteScalar(w.P("/energy/kinetic"), e.kinetic, "J");
-  f.WriteScalar(w.P("/energy/draft_gear"), e.draft_gear, "J");
-  f.WriteScalar(w.P("/energy/draft_gear_stored"), e.draft_gear_stored, "J");
-  f.WriteScalar(w.P("/energy/balance_residual"), e.balance_residual, "J");
 
   // envelopes
   const Envelopes& env = r.envelopes;

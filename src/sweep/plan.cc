@@ -228,30 +228,7 @@ TrainModel BuildRunModel(const RunPlan& plan, std::size_t k, std::vector<double>
   return m;
 }
 
-double OutputValue(const TripResult& r, const std::string& n) {
-  const TripSummary& s = r.summary;
-  const EnergyLedger& e = r.energy;
-  if (n == "max_draft_force") return s.max_draft_force_N;
-  if (n == "max_buff_force") return s.max_buff_force_N;
-  if (n == "max_abs_acceleration") return s.max_abs_acceleration_mps2;
-  if (n == "trip_time") return s.trip_time_s;
-  if (n == "distance") return s.distance_m;
-  if (n == "max_speed") return s.max_speed_mps;
-  if (n == "max_overspeed") return s.max_overspeed_mps;
-  if (n == "stopping_distance") return s.stopping_distance_m;
-  if (n == "max_brake_delay") return s.max_brake_delay_s;
-  if (n == "max_cylinder_pressure") return s.max_cylinder_pressure_Pa;
-  if (n == "traction") return e.traction;
-  if (n == "dynamic_brake") return e.dynamic_brake;
-  if (n == "propulsion_resistance") return e.propulsion_resistance;
-  if (n == "curving_resistance") return e.curving_resistance;
-  if (n == "air_brake") return e.air_brake;
-  if (n == "gravitational") return e.gravitational;
-  if (n == "kinetic") return e.kinetic;
-  if (n == "draft_gear") return e.draft_gear;
-  if (n == "balance_residual") return e.balance_residual;
-  return NAN;
-}
+double OutputValue(const TripResult& r, const std::string& n) { return io::OutputValue(r, n); }
 
 RunResult ExecuteRun(const RunPlan& plan, std::size_t k) {
   RunResult out;

@@ -21,7 +21,9 @@
 
 #include "io/input_error.h"
 #include "io/hdf5_file.h"
+#include "io/outputs.h"
 #include "io/trip_file.h"
+#include "sweep/failures.h"
 #include "sweep/statistics.h"
 #include "sweep/sweep.h"
 
@@ -144,12 +146,10 @@ void WriteSkeleton(const RunPlan& plan, const std::string& path, const std::stri
     f.SetAttr("/runs/status", "meaning", "0 pending, 1 done, -1 failed");
     // fixed width: no string heap, so a kill mid-write cannot damage committed messages
     f.WriteFixedStrings("/runs/message", std::vector<std::string>(N), kMessageWidth, "1");
-    const auto& info = io::AvailableOutputs();
     for (const std::string& o : plan.study.outputs) {
-      std::string units = "1";
-      for (const io::OutputInfo& i : info)
-        if (o == i.name) units = i.units;
-      f.WriteVector("/results/" + o, std::vector<double>(N, NAN), units);
+      const io::OutputSpec* spec = io::FindSweepOutput(o);  // the study reader checked the names
+      if (!spec) throw io::InputError("\"" + o + "\" is not a sweep output (allowed: " + io::SweepOutputNames() + ")");
+      f.WriteVector("/results/" + o, std::vector<double>(N, NAN), spec->units);
     }
     std::vector<std::string> lim;
     for (const io::LimitSpec& l : plan.study.limits) lim.push_back(l.text);
@@ -229,7 +229,7 @@ void WriteHistories(const RunPlan& plan, const std::string& out, bool quiet) {
 
 }  // namespace
 
-int RunSweep(const RunPlan& plan, const SweepOptions& o) {
+int RunSweep(const RunPlan& plan, const SweepOptions& o, SweepOutcome* outcome) {
   const std::string& out = o.output;
   const std::string journal = out + ".journal";
   const std::string shard_text = std::to_string(o.shard) + "/" + std::to_string(o.shards);
@@ -433,12 +433,30 @@ int RunSweep(const RunPlan& plan, const SweepOptions& o) {
   if (!o.quiet)
     std::cerr << "sweep: " << ran << " run(s) in " << elapsed << " s (" << (elapsed > 0 ? static_cast<double>(ran) / elapsed : 0.0)
               << " runs/s), " << failed_count << " failed of " << done_count << " done\n";
+  // the failed runs in the file by reason (those of earlier invocations too); printed
+  // even with -q, since they explain exit code 3
+  RunTally tally;
+  try {
+    tally = TallyRunsOfFile(out);
+  } catch (const io::Hdf5Error& e) {
+    std::cerr << "error: reading the run statuses of " << out << ": " << e.what() << "\n";
+    return 4;
+  }
+  const auto report = [&] {
+    if (o.report_failures) std::cerr << FailureReport(tally, total, "sweep: ");
+  };
+  if (outcome) {
+    outcome->complete = done_count == total;
+    outcome->failed = tally.failed;
+  }
   if (g_interrupted) {
+    report();
     std::cerr << "sweep: interrupted; " << done_count << " of " << total << " runs are in " << out
               << "; continue with --resume\n";
     return 130;
   }
   if (aborted) {
+    report();
     std::cerr << "error: on_failure = \"abort\": " << abort_msg << "\n";
     return 3;
   }
@@ -446,7 +464,8 @@ int RunSweep(const RunPlan& plan, const SweepOptions& o) {
     if (o.shards > 1) {  // a shard: histories and statistics come with the merge
       fs::remove(journal);
       if (!o.quiet) std::cerr << "sweep: shard " << o.shard << "/" << o.shards << " complete; join the parts with `haulsim merge`\n";
-      return 0;
+      report();
+      return tally.failed ? 3 : 0;
     }
     try {
       WriteHistories(plan, out, o.quiet);
@@ -463,7 +482,8 @@ int RunSweep(const RunPlan& plan, const SweepOptions& o) {
     }
     if (!o.quiet) std::cerr << "sweep: statistics written; print them with `haulsim stats " << out << "`\n";
   }
-  return 0;
+  report();
+  return tally.failed ? 3 : 0;
 }
 
 }  // namespace haulsim::sweep
@@ -548,7 +568,16 @@ int MergeSweeps(const std::string& output, const std::vector<std::string>& parts
     return 4;
   }
   if (!quiet) std::cerr << "merge: wrote " << output << " from " << parts.size() << " part(s)\n";
-  return 0;
+  // the merged file is complete and valid; failed runs in it make the exit code 3
+  RunTally tally;
+  try {
+    tally = TallyRunsOfFile(output);
+  } catch (const io::Hdf5Error& e) {
+    std::cerr << "error: merge: reading the run statuses of " << output << ": " << e.what() << "\n";
+    return 4;
+  }
+  std::cerr << FailureReport(tally, N, "merge: ");
+  return tally.failed ? 3 : 0;
 }
 
 }  // namespace haulsim::sweep

@@ -11,6 +11,7 @@
 
 #include "io/hdf5_file.h"
 #include "io/study.h"
+#include "sweep/failures.h"
 #include "sweep/rng.h"
 
 namespace haulsim::sweep {
@@ -295,6 +296,9 @@ int ComputeStatistics(const std::string& path, const std::string& csv_dir, bool 
   const std::vector<std::string> names = f.ReadAttrStrings("/design/values", "names");
   const std::string method = f.ReadAttrString("/design", "method");
   const std::vector<double> status = f.ReadVector("/runs/status");
+  // the reasons of failed runs (files written by other tools may have none)
+  const std::vector<std::string> messages =
+      print && f.Exists("/runs/message") ? f.ReadStrings("/runs/message") : std::vector<std::string>{};
   std::vector<std::string> outputs;
   for (const std::string& o : f.List("/results")) outputs.push_back(o);
   const std::vector<std::string> limits = f.ReadAttrStrings("/results", "limits");
@@ -503,6 +507,7 @@ int ComputeStatistics(const std::string& path, const std::string& csv_dir, bool 
   f.Flush();
   if (print) {
     std::cout << path << ": " << N << " runs (" << method << "), " << n_done << " done, " << n_failed << " failed\n";
+    std::cout << FailureReport(TallyRuns(status, messages), N);
     for (const Table& t : tables) PrintTable(std::cout, t);
   }
   if (!csv_dir.empty()) {

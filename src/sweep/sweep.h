@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "engine/simulation.h"
+#include "io/outputs.h"
 #include "io/study.h"
 #include "sweep/design.h"
 #include "sweep/distributions.h"
@@ -58,7 +59,7 @@ struct RunResult {
   std::vector<double> outputs;    // in plan.study.outputs order
 };
 RunResult ExecuteRun(const RunPlan& plan, std::size_t k);
-// The named scalar outputs of a trip.
+// The named sweep output of a trip (io::OutputValue: the catalogue of io/outputs.h).
 double OutputValue(const TripResult& r, const std::string& name);
 
 struct SweepOptions {
@@ -68,14 +69,22 @@ struct SweepOptions {
   bool overwrite = false;
   bool quiet = false;
   int shard = 1, shards = 1;  // run only the runs i with i % shards == shard - 1
+  bool report_failures = true;  // print the failed runs by reason at the end
 };
-// Runs (or resumes) the sweep; returns the process exit code (0 ok, 2 bad input or
-// refused file, 3 aborted on a failed run, 4 output error, 130 interrupted).
-int RunSweep(const RunPlan& plan, const SweepOptions& options);
+// What a sweep invocation left in its file.
+struct SweepOutcome {
+  bool complete = false;  // every run (of the shard) is done or failed
+  std::size_t failed = 0;
+};
+// Runs (or resumes) the sweep; returns the process exit code: 0 every run done; 2 bad
+// input or refused file; 3 finished with failed runs (file and statistics complete),
+// or stopped by on_failure = "abort"; 4 output error; 130 interrupted.
+int RunSweep(const RunPlan& plan, const SweepOptions& options, SweepOutcome* outcome = nullptr);
 
 // Joins shard files of one study into one sweep file (statistics recomputed, kept
 // histories replayed). Refuses parts of another study, overlapping runs, and (unless
-// allow_missing) runs no part has done. Returns the process exit code.
+// allow_missing) runs no part has done. Returns the process exit code (0, or 3 when
+// the merged file holds failed runs; 2 refused parts; 4 output error).
 int MergeSweeps(const std::string& output, const std::vector<std::string>& parts, bool allow_missing, bool quiet);
 
 }  // namespace haulsim::sweep

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -11,6 +12,7 @@
 
 #include "engine/simulation.h"
 #include "engine/train_model.h"
+#include "io/outputs.h"
 #include "io/trip_file.h"
 
 namespace haulsim::io {
@@ -216,6 +218,20 @@ TEST_F(Hdf5Test, TripFileWriterCommitWritesTheLayout) {
     EXPECT_LT(std::abs(residual), 1e-6 * std::max(1.0, r.energy.LargestComponent()));
     EXPECT_EQ(f.ReadAttrString("/energy/balance_residual", "units"), "J");
     EXPECT_EQ(f.ReadScalar("/summary/steps"), static_cast<double>(r.summary.steps));
+    // /summary and /energy hold exactly the catalogue's scalars, with its units and values
+    std::vector<std::string> written, catalogued;
+    for (const char* g : {"/summary", "/energy"})
+      for (const std::string& name : f.List(g)) written.push_back(std::string(g) + "/" + name);
+    for (const OutputSpec& o : TripScalars()) {
+      catalogued.push_back(o.h5_path);
+      ASSERT_TRUE(f.Exists(o.h5_path)) << o.h5_path;
+      EXPECT_TRUE(f.Shape(o.h5_path).empty()) << o.h5_path << " is a scalar";
+      EXPECT_EQ(f.ReadAttrString(o.h5_path, "units"), o.units) << o.h5_path;
+      EXPECT_EQ(f.ReadScalar(o.h5_path), o.value(r)) << o.h5_path;
+    }
+    std::sort(written.begin(), written.end());
+    std::sort(catalogued.begin(), catalogued.end());
+    EXPECT_EQ(written, catalogued);
     EXPECT_EQ(f.Shape("/envelopes/connection_max_force"), (std::vector<std::uint64_t>{n - 1}));
     EXPECT_EQ(f.Shape("/envelopes/vehicle_max_abs_acceleration"), (std::vector<std::uint64_t>{n}));
     EXPECT_EQ(f.Shape("/train/vehicle_type"), (std::vector<std::uint64_t>{n}));

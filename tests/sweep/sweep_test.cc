@@ -30,7 +30,7 @@
 #include <vector>
 
 #include "io/hdf5_file.h"
-#include "io/study.h"
+#include "io/outputs.h"
 
 namespace {
 namespace fs = std::filesystem;
@@ -109,8 +109,8 @@ SweepData ReadSweep(const std::string& path) {
   d.status = f.ReadVector("/runs/status");
   d.messages = f.ReadStrings("/runs/message");
   if (f.Exists("/design/layout")) d.layout = f.ReadStrings("/design/layout");
-  for (const haulsim::io::OutputInfo& o : haulsim::io::AvailableOutputs())
-    if (f.Exists(std::string("/results/") + o.name)) d.results[o.name] = f.ReadVector(std::string("/results/") + o.name);
+  for (const haulsim::io::OutputSpec* o : haulsim::io::SweepOutputs())
+    if (f.Exists(std::string("/results/") + o->name)) d.results[o->name] = f.ReadVector(std::string("/results/") + o->name);
   d.hash = f.ReadAttrString("/", "study_hash");
   return d;
 }
@@ -299,7 +299,7 @@ TEST_F(SweepTest, OneAndTwoThreadsGiveBitIdenticalFiles) {
   const SweepData a = ReadSweep(P("t1.h5")), b = ReadSweep(P("t2.h5"));
   ASSERT_EQ(a.status.size(), 10u);
   ASSERT_EQ(a.design_shape, (std::vector<std::uint64_t>{10, 4}));
-  EXPECT_EQ(a.results.size(), haulsim::io::AvailableOutputs().size()) << "default outputs: all of them";
+  EXPECT_EQ(a.results.size(), haulsim::io::SweepOutputs().size()) << "default outputs: all of them";
   for (double s : a.status) EXPECT_EQ(s, 1.0);
   for (const auto& [name, v] : a.results)
     for (double x : v) EXPECT_TRUE(std::isfinite(x)) << name;
@@ -488,7 +488,7 @@ TEST_F(KillTest, RepeatedKillsWhileTheWriterFoldsLoseNothing) {
                                       "[[parameter]]\npath = \"draft_gears.MT2.buff.mu_static\"\nmin = 0.3\nmax = 0.85\n" +
                                       kDelayParam);
   const Result ref = Run({"sweep", study, "-o", P("ref.h5"), "--threads", "2", "-q"});
-  ASSERT_EQ(ref.rc, 0) << ref.err;
+  ASSERT_EQ(ref.rc, 3) << "runs failed: exit 3; " << ref.err;
   const SweepData want = ReadSweep(P("ref.h5"));
   ASSERT_EQ(want.status.size(), total);
 
@@ -512,7 +512,7 @@ TEST_F(KillTest, RepeatedKillsWhileTheWriterFoldsLoseNothing) {
       if (!readable) { EXPECT_TRUE(Contains(err, "rebuilding")) << tag << ": " << err; }
     }
     if (!killed) {
-      ASSERT_EQ(rc, 0) << tag << ": " << err;
+      ASSERT_EQ(rc, 3) << tag << ": the file holds failed runs: " << err;
       std::size_t ran = 0;
       ASSERT_TRUE(ParseRan(err, &ran)) << err;
       EXPECT_EQ(ran, total - journaled) << "a completed run was recomputed";
@@ -533,7 +533,7 @@ TEST_F(KillTest, RepeatedKillsWhileTheWriterFoldsLoseNothing) {
   std::cerr << kills << " kills, " << unreadable << " left the HDF5 file unreadable\n";
   if (!finished) {
     const Result last = Run({"sweep", study, "-o", out_, "--threads", "2", "--resume"});
-    ASSERT_EQ(last.rc, 0) << "the final resume failed: " << last.err;
+    ASSERT_EQ(last.rc, 3) << "the final resume: the file holds failed runs: " << last.err;
     CheckResumeStart(last.err, total, journaled);
     if (!readable) { EXPECT_TRUE(Contains(last.err, "rebuilding")) << last.err; }
   }
@@ -554,7 +554,7 @@ TEST_F(KillTest, InterruptThenResume) {
                                       "\noutputs = [\"max_buff_force\", \"stopping_distance\"]\n"
                                       "[[parameter]]\npath = \"draft_gears.MT2.buff.mu_static\"\nmin = 0.3\nmax = 0.85\n");
   const Result ref = Run({"sweep", study, "-o", P("ref.h5"), "--threads", "2", "-q"});
-  ASSERT_EQ(ref.rc, 0) << ref.err;
+  ASSERT_EQ(ref.rc, 3) << "runs failed: exit 3; " << ref.err;
   const SweepData want = ReadSweep(P("ref.h5"));
   out_ = P("i.h5");
   journal_ = out_ + ".journal";
@@ -575,7 +575,7 @@ TEST_F(KillTest, InterruptThenResume) {
   ASSERT_LT(in_journal.size(), total) << "the sweep finished before the interrupt";
   for (std::size_t r = 0; r < total; ++r) EXPECT_EQ(d.status[r] != 0.0, in_journal.count(r) == 1) << "run " << r;
   const Result res = Run({"sweep", study, "-o", out_, "--threads", "2", "--resume"});
-  ASSERT_EQ(res.rc, 0) << res.err;
+  ASSERT_EQ(res.rc, 3) << "the file holds failed runs: " << res.err;
   CheckResumeStart(res.err, total, in_journal.size());
   ExpectSameSweep(ReadSweep(out_), want);
 }
@@ -628,7 +628,7 @@ std::string FrictionStudy(const std::string& on_failure) {
 TEST_F(SweepTest, InvalidRunsAreRecordedAndTheOthersComplete) {
   const std::string study = Write("study.toml", FrictionStudy("continue"));
   const Result r = Run({"sweep", study, "-o", P("f.h5"), "--threads", "2"});
-  ASSERT_EQ(r.rc, 0) << r.err;
+  ASSERT_EQ(r.rc, 3) << "some runs failed: exit 3; " << r.err;
   const SweepData d = ReadSweep(P("f.h5"));
   ASSERT_EQ(d.status.size(), 8u);
   ASSERT_EQ(d.results.size(), 3u);
@@ -653,7 +653,11 @@ TEST_F(SweepTest, InvalidRunsAreRecordedAndTheOthersComplete) {
   EXPECT_GE(failed, 2);  // LHS over [0.3, 0.7] in 8 strata: at least the top two fail
   EXPECT_GE(ok, 5);
   EXPECT_TRUE(Contains(r.err, std::to_string(failed) + " failed of 8 done")) << r.err;
+  EXPECT_TRUE(Contains(r.err, "sweep: " + std::to_string(failed) + " of 8 runs failed:\n")) << r.err;
   EXPECT_FALSE(fs::exists(P("f.h5.journal")));
+  // the file is complete: statistics over the done runs
+  H5File f(P("f.h5"), H5File::Mode::kRead);
+  EXPECT_EQ(f.ReadScalar("/statistics/max_buff_force/n"), static_cast<double>(ok));
 }
 
 TEST_F(SweepTest, OnFailureAbortExitsThree) {
@@ -662,11 +666,115 @@ TEST_F(SweepTest, OnFailureAbortExitsThree) {
   EXPECT_EQ(r.rc, 3) << r.err;
   EXPECT_TRUE(Contains(r.err, "on_failure = \"abort\"")) << r.err;
   EXPECT_TRUE(Contains(r.err, "mu_static")) << r.err;
+  EXPECT_TRUE(Contains(r.err, " of 8 runs failed:\n")) << "the failures found so far, by reason: " << r.err;
   // the file is readable and records the failure that stopped it
   const SweepData d = ReadSweep(P("a.h5"));
   int failed = 0;
   for (double s : d.status) failed += s == -1.0;
   EXPECT_GE(failed, 1);
+}
+
+// Two reasons to fail on a 5 x 2 grid: mu_static above tan(30 deg) makes an invalid
+// draft gear (6 runs), and a tiny solver.max_abs_acceleration_mps2 makes the trip
+// "diverge" at its first step (2 runs); 2 runs are done.
+std::string TwoReasonStudy() {
+  return "scenario = \"" + kBase +
+         "\"\n"
+         "set = [\"solver.max_time_s=20\", \"solver.output_interval_s=5\"]\n"
+         "seed = 3\n"
+         "design = \"grid\"\n"
+         "outputs = [\"max_buff_force\", \"stopping_distance\"]\n"
+         "[[parameter]]\n"
+         "name = \"mu\"\n"
+         "path = \"draft_gears.MT2.buff.mu_static\"\n"
+         "distribution = \"discrete\"\n"
+         "values = [0.35, 0.45, 0.62, 0.66, 0.7]\n"
+         "[[parameter]]\n"
+         "name = \"accel_limit\"\n"
+         "path = \"solver.max_abs_acceleration_mps2\"\n"
+         "distribution = \"discrete\"\n"
+         "values = [0.001, 1000.0]\n";
+}
+
+// The report lines the two-reason sweep must print (without the "sweep: " prefix),
+// built from the file: the runs of each reason in order, the first one's message.
+std::string ExpectedTwoReasonReport(const SweepData& d) {
+  const double tan30 = std::tan(M_PI / 6);
+  std::vector<std::size_t> invalid, diverged;
+  for (std::size_t k = 0; k < d.status.size(); ++k) {
+    const double mu = d.design[k * 2], limit = d.design[k * 2 + 1];
+    if (mu >= tan30) {
+      invalid.push_back(k);
+      EXPECT_EQ(d.status[k], -1.0) << "run " << k;
+      EXPECT_TRUE(Contains(d.messages[k], "mu_static")) << d.messages[k];
+    } else if (limit < 1.0) {
+      diverged.push_back(k);
+      EXPECT_EQ(d.status[k], -1.0) << "run " << k;
+      EXPECT_TRUE(Contains(d.messages[k], "diverged at t = ")) << d.messages[k];
+    } else {
+      EXPECT_EQ(d.status[k], 1.0) << "run " << k << ": " << d.messages[k];
+    }
+  }
+  EXPECT_EQ(invalid.size(), 6u);
+  EXPECT_EQ(diverged.size(), 2u);
+  if (invalid.size() != 6 || diverged.size() != 2) return "(unexpected design)";
+  std::ostringstream os;
+  os << "8 of 10 runs failed:\n"
+     << "  6 runs (first: " << invalid[0] << ", " << invalid[1] << ", " << invalid[2] << ", " << invalid[3] << ", "
+     << invalid[4] << "): " << d.messages[invalid[0]] << "\n"
+     << "  2 runs (runs " << diverged[0] << ", " << diverged[1] << "): " << d.messages[diverged[0]] << "\n";
+  return os.str();
+}
+
+TEST_F(SweepTest, FailedRunsAreReportedByReasonAndExitThree) {
+  const std::string study = Write("study.toml", TwoReasonStudy());
+  const std::string out = P("two.h5");
+  const Result r = Run({"sweep", study, "-o", out, "--threads", "2"});
+  EXPECT_EQ(r.rc, 3) << r.err;
+  const SweepData d = ReadSweep(out);
+  ASSERT_EQ(d.status.size(), 10u);
+  const std::string report = ExpectedTwoReasonReport(d);
+  EXPECT_TRUE(Contains(r.err, "sweep: " + report)) << "want:\nsweep: " << report << "got:\n" << r.err;
+  // the sweep finished: no journal, statistics over the 2 done runs
+  EXPECT_FALSE(fs::exists(out + ".journal"));
+  {
+    H5File f(out, H5File::Mode::kRead);
+    EXPECT_EQ(f.ReadScalar("/statistics/max_buff_force/n"), 2.0);
+  }
+
+  // `stats` prints the same grouping (and exits 0: the statistics are fine)
+  const Result st = Run({"stats", out});
+  EXPECT_EQ(st.rc, 0) << st.err;
+  EXPECT_TRUE(Contains(st.out, "10 runs (grid), 2 done, 8 failed\n" + report)) << st.out;
+
+  // a resume of the finished sweep runs nothing, and reports the runs failed before
+  const Result again = Run({"sweep", study, "-o", out, "--resume", "-q"});
+  EXPECT_EQ(again.rc, 3) << again.err;
+  EXPECT_TRUE(Contains(again.err, "sweep: " + report)) << "the report is printed even with -q: " << again.err;
+}
+
+TEST_F(SweepTest, ShardsAndMergeWithFailedRunsExitThree) {
+  const std::string study = Write("study.toml", TwoReasonStudy());
+  const Result one = Run({"sweep", study, "-o", P("one.h5"), "--threads", "2", "-q"});
+  ASSERT_EQ(one.rc, 3) << one.err;
+  // both shards hold failed runs: each part is complete, and exits 3
+  for (const char* k : {"1", "2"}) {
+    const Result part = Run({"sweep", study, "-o", P(std::string("p") + k + ".h5"), "--shard", std::string(k) + "/2",
+                             "--threads", "1", "-q"});
+    EXPECT_EQ(part.rc, 3) << part.err;
+    EXPECT_TRUE(Contains(part.err, "sweep: ") && Contains(part.err, " of 5 runs failed:\n")) << part.err;
+    EXPECT_FALSE(fs::exists(P(std::string("p") + k + ".h5.journal")));
+  }
+  // the merge writes the whole file, then exits 3 with the report of every part
+  const Result m = Run({"merge", P("m.h5"), P("p1.h5"), P("p2.h5"), "-q"});
+  EXPECT_EQ(m.rc, 3) << m.err;
+  ASSERT_TRUE(fs::exists(P("m.h5")));
+  EXPECT_FALSE(fs::exists(P("m.h5.merging")));
+  const SweepData want = ReadSweep(P("one.h5")), got = ReadSweep(P("m.h5"));
+  ExpectSameSweep(got, want);
+  EXPECT_TRUE(Contains(m.err, "merge: " + ExpectedTwoReasonReport(got))) << m.err;
+  H5File f(P("m.h5"), H5File::Mode::kRead);
+  EXPECT_EQ(f.ReadScalar("/statistics/max_buff_force/n"), 2.0);
 }
 
 // ---- d. refused resumes -----------------------------------------------------------------
