@@ -8,6 +8,7 @@
 #ifdef HAULSIM_WITH_MPI
 #include "app/mpi_sweep.h"
 #endif
+#include "io/parameters.h"
 #include "sweep/statistics.h"
 #include "sweep/sweep.h"
 
@@ -53,7 +54,30 @@ int main(int argc, char** argv) {
   stats_cmd->add_option("file", stats_file, "sweep HDF5 file (the contract layout)")->required()->check(CLI::ExistingFile);
   stats_cmd->add_option("--csv", stats_csv, "also write one CSV per table into this directory");
 
+  std::string params_prefix;
+  bool params_markdown = false;
+  CLI::App* params_cmd =
+      app.add_subcommand("params", "list the parameter table: every number a scenario, sweep or calibration can set");
+  params_cmd->add_option("prefix", params_prefix, "show only paths that start with this, e.g. draft_gears or air_brake");
+  params_cmd->add_flag("--markdown", params_markdown, "print the table as docs/parameters.md");
+
   CLI11_PARSE(app, argc, argv);
+  if (*params_cmd) {
+    if (params_markdown) {
+      std::fputs(haulsim::io::ParameterTableMarkdown().c_str(), stdout);
+      return 0;
+    }
+    const std::string table = haulsim::io::FormatParameterTable(params_prefix);
+    if (table.empty()) {
+      std::fprintf(stderr,
+                   "error: no parameter path starts with '%s' (the sections are vehicle_types, draft_gears, air_brake, "
+                   "initial, driving.auto and solver)\n",
+                   params_prefix.c_str());
+      return 2;
+    }
+    std::fputs(table.c_str(), stdout);
+    return 0;
+  }
   if (*run_cmd) {
     if (run.scenario.empty() == run.from_sweep.empty()) {
       std::fprintf(stderr, "error: give a scenario file or --from-sweep FILE --run K\n");

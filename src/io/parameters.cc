@@ -96,10 +96,10 @@ class TableBuilder {
 #define HS_VEH(field) [](VehicleType& vt, double v) { vt.field = v; }, [](const VehicleType& vt) { return vt.field; }
 
 void AddVehicleBindings(TableBuilder& t) {
-  t.Vehicle("mass_t", "t", "kg", kKilo, OpenLo(0, 1000), std::nullopt, "vehicle mass (loaded), required",
+  t.Vehicle("mass_t", "t", "kg", kKilo, OpenLo(0, 1000), std::nullopt, "vehicle mass (loaded)",
             HS_VEH(mass_kg));
   t.Vehicle("length_m", "m", "m", kOne, OpenLo(0, 100), std::nullopt,
-            "length over the couplers; spacing of adjacent centres is the mean of the two lengths, required",
+            "length over the couplers; adjacent centres are the mean of the two lengths apart",
             HS_VEH(length_m));
   t.Vehicle("rotating_mass_fraction", "", "1", kOne, R{0, 1, false, true}, 0.0,
             "rotating-mass allowance: inertia = mass (1 + fraction)", HS_VEH(rotating_mass_fraction));
@@ -113,7 +113,7 @@ void AddVehicleBindings(TableBuilder& t) {
             "Davis resistance: c", HS_VEH(davis.c_N_per_kN_per_kmh2))
       .default_locomotive = 0.000279;
   t.Vehicle("starting_resistance_N_per_kN", "N/kN", "N/N", kMilli, Closed(0, 50), 3.5,
-            "starting resistance: what holds a vehicle at rest (and its resistance below 5 km/h is not added)",
+            "starting resistance: the force per weight that holds a vehicle at rest",
             HS_VEH(starting_resistance_ratio))
       .default_locomotive = 5.0;
   t.Vehicle("brake.cylinder_diameter_mm", "mm", "m", kMilli, OpenLo(0, 1000), 254.0, "brake cylinder diameter",

@@ -396,6 +396,9 @@ Scenario LoadScenarioText(const std::string& text, const std::string& path, cons
     b->set_train(m, b->conversion.ToSi(v));
   }
   const std::vector<double> vs = init.Numbers("vehicle_speeds_kmh", "km/h");
+  if (!vs.empty() && init.Has("speed_kmh"))
+    init.Fail(init.Node("speed_kmh"), "speed_kmh",
+              "and vehicle_speeds_kmh are both given: give one speed for the whole train or one per vehicle, not both");
   if (!vs.empty() && vs.size() != m.n_vehicles())
     init.Fail(init.Node("vehicle_speeds_kmh"), "vehicle_speeds_kmh",
               "has " + std::to_string(vs.size()) + " entries but the consist has " +

@@ -240,7 +240,7 @@ check route_decreasing_position
 
 new_case
 ARGS=("$BASE" --set draft_gears.MT2.buff.mu_static=0.7)
-FRAGS=("draft_gears.MT2" "buff" "tan(wedge_angle)" "0.7")
+FRAGS=("draft_gears.MT2.buff.mu_static = 0.7" "--set" "tan(wedge_angle_deg)")
 check wedge_tan_not_above_mu
 
 # --- TOML syntax and types -----------------------------------------------------------

@@ -491,7 +491,7 @@ TEST_F(KillTest, RepeatedKillsWhileTheWriterFoldsLoseNothing) {
                                       "\"\nset = [\"solver.max_time_s=2\", \"solver.output_interval_s=1\"]\n"
                                       "seed = 3\ndesign = \"monte_carlo\"\nsamples = " +
                                       std::to_string(total) +
-                                      "\noutputs = [\"max_buff_force\", \"max_draft_force\", \"kinetic\"]\n"
+                                      "\noutputs = [\"max_buff_force\", \"max_draft_force\", \"kinetic\"]\n" +
                                       kFrictionParams +
                                       kDelayParam);
   const Result ref = Run({"sweep", study, "-o", P("ref.h5"), "--threads", "2", "-q"});
@@ -558,7 +558,7 @@ TEST_F(KillTest, InterruptThenResume) {
                                       "\"\nset = [\"solver.max_time_s=2\", \"solver.output_interval_s=1\"]\n"
                                       "seed = 4\ndesign = \"lhs\"\nsamples = " +
                                       std::to_string(total) +
-                                      "\noutputs = [\"max_buff_force\", \"stopping_distance\"]\n"
+                                      "\noutputs = [\"max_buff_force\", \"stopping_distance\"]\n" +
                                       kFrictionParams);
   const Result ref = Run({"sweep", study, "-o", P("ref.h5"), "--threads", "2", "-q"});
   ASSERT_EQ(ref.rc, 3) << "runs failed: exit 3; " << ref.err;
@@ -694,7 +694,7 @@ TEST_F(SweepTest, OnFailureAbortExitsThree) {
   EXPECT_EQ(r.rc, 3) << r.err;
   EXPECT_TRUE(Contains(r.err, "on_failure = \"abort\"")) << r.err;
   EXPECT_TRUE(Contains(r.err, "mu_static")) << r.err;
-  EXPECT_TRUE(Contains(r.err, " of 8 runs failed:\n")) << "the failures found so far, by reason: " << r.err;
+  EXPECT_TRUE(Contains(r.err, " of 9 runs failed:\n")) << "the failures found so far, by reason: " << r.err;
   // the file is readable and records the failure that stopped it
   const SweepData d = ReadSweep(P("a.h5"));
   int failed = 0;
