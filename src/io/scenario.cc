@@ -399,6 +399,7 @@ Scenario LoadScenarioText(const std::string& text, const std::string& path, cons
   if (!vs.empty() && init.Has("speed_kmh"))
     init.Fail(init.Node("speed_kmh"), "speed_kmh",
               "and vehicle_speeds_kmh are both given: give one speed for the whole train or one per vehicle, not both");
+  if (!vs.empty()) init.Unrecord("speed_kmh");  // the resolved scenario reads back
   if (!vs.empty() && vs.size() != m.n_vehicles())
     init.Fail(init.Node("vehicle_speeds_kmh"), "vehicle_speeds_kmh",
               "has " + std::to_string(vs.size()) + " entries but the consist has " +

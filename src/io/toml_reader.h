@@ -208,6 +208,8 @@ class Reader {
   const toml::node* Node(const std::string& k) const { return in_ ? in_->get(k) : nullptr; }
   void Put(const std::string& k, toml::array&& a) { out_->insert_or_assign(k, std::move(a)); }
   void Ignore(const std::string& k) { seen_.insert(k); }
+  // Leaves a key out of the resolved output (a value another key replaces).
+  void Unrecord(const std::string& k) { out_->erase(k); }
 
   // Unknown keys are errors (a misspelt key silently ignored is a wrong study).
   void Done() const {

@@ -108,7 +108,7 @@ void CheckParameter(const io::StudySpec& st, std::size_t p, const TrainModel& no
   for (double v : {s.lo, s.hi}) {
     if (!b.InRange(v)) {
       std::string shown = d.kind == "discrete" ? "the value " + Show(v) : (v == s.lo ? "min = " : "max = ") + Show(v);
-      throw io::InputError(where + ": " + shown + " is not allowed: " + b.Pattern() + " must be in " + b.RangeText() +
+      throw io::InputError(where + ": " + shown + " is not allowed: must be in " + b.RangeText() +
                            (d.kind == "discrete" ? "" : " (the whole support of the " + d.kind + " distribution must lie inside it)"));
     }
   }
