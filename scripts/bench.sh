@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Whole-trip benchmark: runs the TDEAS case-study trip RUNS times (default 3) and
 # prints the median wall time and the simulated vehicle-steps per second.
+# Then the per-run model build cost of a sweep against the run (bench/build_cost).
 # Never part of the test suite. Usage: scripts/bench.sh [RUNS] [extra haulsim run args]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -30,3 +31,6 @@ print(f"wall time: median {med:.2f} s over {len(walls)} runs (min {min(walls):.2
 print(f"vehicle-steps per second: {steps * n / med:.3e}")
 print(f"faster than real time by: {f['summary/trip_time'][()] / med:.0f}x")
 PY
+echo
+echo "per-run model build cost of a sweep (bench/build_cost, two-wagon impacts):"
+build/bench/build_cost
