@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 
 PACKAGES=(
   build-essential cmake pkg-config
-  libhdf5-dev libtomlplusplus-dev libcli11-dev
+  libhdf5-dev libtomlplusplus-dev libcli11-dev libceres-dev libeigen3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-h5py python3-numpy python3-matplotlib
   openmpi-bin libopenmpi-dev
