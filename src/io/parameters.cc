@@ -209,7 +209,7 @@ void AddGearBindings(TableBuilder& t) {
         [](GearSide& s, double v) { s.spring_force_full_N = v; }, [](const GearSide& s) { return s.spring_force_full_N; },
         true);
     add("spring_exponent", "", "1", kOne, Closed(1, 10), 2.0,
-        "n of F_s = F_pre + (F_full - F_pre) (u / travel)^n", [](GearSide& s, double v) { s.spring_exponent = v; },
+        "exponent n of the power-law spring from the preload (end of engagement) to the full-travel force", [](GearSide& s, double v) { s.spring_exponent = v; },
         [](const GearSide& s) { return s.spring_exponent; }, true);
     add("wedge_angle_deg", "deg", "rad", kDeg, Open(0, 90), 30.0, "wedge angle theta of Eq. (1) (only tan(theta) enters)",
         [](GearSide& s, double v) { s.tan_wedge_angle = std::tan(v); },

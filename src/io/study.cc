@@ -57,20 +57,6 @@ LimitSpec ParseLimit(const std::string& text, const std::string& where) {
   return LimitSpec{name, v * factor, text};
 }
 
-// the unit suffix of a scenario key, e.g. "slack_mm" -> "mm"
-std::string KeyUnits(const std::string& path) {
-  static const char* kSuffixes[] = {"_mm", "_kN", "_kPa", "_t", "_m", "_s", "_kmh", "_deg", "_mps", "_mps2",
-                                    "_kW", "_MN_per_m", "_N_per_kN"};
-  std::string best;
-  for (const char* s : kSuffixes) {
-    const std::string suf(s);
-    if (path.size() > suf.size() && path.compare(path.size() - suf.size(), suf.size(), suf) == 0 &&
-        suf.size() > best.size())
-      best = suf;
-  }
-  return best.empty() ? "1" : best.substr(1);
-}
-
 }  // namespace
 
 StudySpec LoadStudy(const std::string& path, const std::vector<std::string>& overrides) {
@@ -194,7 +180,7 @@ StudySpec LoadStudyText(const std::string& text, const std::string& path, const 
     p.path = r.Str("path", std::nullopt);
     p.name = r.Str("name", p.path);
     p.per = r.Str("per", "all", {"all", "connection", "vehicle"});
-    p.units = KeyUnits(p.path);
+    p.units = "(in the path's unit, see haulsim params)";  // the plan takes the unit from the parameter table
     if (p.path == "consist.layout") {
       p.units = "1";
       const toml::node* vn = r.Node("values");

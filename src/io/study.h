@@ -22,7 +22,7 @@ struct ParameterSpec {
   std::string per = "all";          // "all", "connection" (each connection drawn), "vehicle"
   DistributionSpec dist;
   std::vector<std::string> layouts;  // categorical consist.layout values
-  std::string units;                // of the value, from the key's suffix (e.g. "mm", "kN")
+  std::string units;                // for messages; the run plan takes the unit from the parameter table
   int line = 0;                     // of its [[parameter]] table in the study file
   bool categorical() const { return !layouts.empty(); }
 };

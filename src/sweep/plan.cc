@@ -184,7 +184,8 @@ RunPlan MakePlan(const io::StudySpec& study, const std::string* base_resolved) {
     const io::ParameterSpec& ps = study.parameters[p];
     plan.dists.push_back(ToDistribution(ps.dist));
     plan.names.push_back(ps.name + (ps.per != "all" ? " (mean over " + ps.per + "s)" : ""));
-    plan.units.push_back(ps.units);
+    // the unit of a column is its binding's unit in the file ("1" for plain numbers)
+    plan.units.push_back(ps.categorical() || plan.refs[p].binding->unit.empty() ? "1" : plan.refs[p].binding->unit);
     const int levels = ps.dist.kind == "discrete" ? static_cast<int>(ps.dist.values.size())
                        : ps.dist.levels > 0       ? ps.dist.levels
                                                   : study.grid_levels;
