@@ -26,6 +26,7 @@ endfunction()
 add_subdirectory(src/engine)
 add_subdirectory(src/io)
 add_subdirectory(src/sweep)
+add_subdirectory(src/calibration)
 add_subdirectory(src/app)
 
 if(HAULSIM_BUILD_TESTS)

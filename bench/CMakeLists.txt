@@ -8,3 +8,9 @@ add_executable(build_cost build_cost.cc)
 target_link_libraries(build_cost PRIVATE haulsim::sweep)
 target_compile_definitions(build_cost PRIVATE HAULSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 haulsim_warnings(build_cost)
+
+# Derivative choices of the calibration (central/forward, fixed/adaptive), side by side.
+add_executable(calibration_derivatives calibration_derivatives.cc)
+target_link_libraries(calibration_derivatives PRIVATE haulsim::calibration)
+target_compile_definitions(calibration_derivatives PRIVATE HAULSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+haulsim_warnings(calibration_derivatives)

@@ -31,6 +31,8 @@ haulsim_test(parameters_test io/parameters_test.cc haulsim::io)
 haulsim_test(trip_test validation/trip_test.cc haulsim::io)
 target_include_directories(trip_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
+haulsim_test(recovery_test calibration/recovery_test.cc haulsim::calibration)
+
 # command-line checks: bad input fails cleanly (non-zero exit, clear message, no output left)
 add_test(NAME cli_bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
 

@@ -1,6 +1,6 @@
 find_package(CLI11 REQUIRED)
-add_executable(haulsim main.cc run_command.cc sweep_command.cc summary.cc)
-target_link_libraries(haulsim PRIVATE haulsim::engine haulsim::io haulsim::sweep CLI11::CLI11)
+add_executable(haulsim main.cc run_command.cc sweep_command.cc calibrate_command.cc summary.cc)
+target_link_libraries(haulsim PRIVATE haulsim::engine haulsim::io haulsim::sweep haulsim::calibration CLI11::CLI11)
 set_target_properties(haulsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 haulsim_warnings(haulsim)
 if(HAULSIM_WITH_MPI)

@@ -3,6 +3,7 @@
 
 #include <cstdio>
 
+#include "app/calibrate_command.h"
 #include "app/run_command.h"
 #include "app/sweep_command.h"
 #ifdef HAULSIM_WITH_MPI
@@ -54,6 +55,13 @@ int main(int argc, char** argv) {
   stats_cmd->add_option("file", stats_file, "sweep HDF5 file (the contract layout)")->required()->check(CLI::ExistingFile);
   stats_cmd->add_option("--csv", stats_csv, "also write one CSV per table into this directory");
 
+  haulsim::app::CalibrateArgs cal;
+  CLI::App* cal_cmd = app.add_subcommand("calibrate", "fit the draft gear or the air brake to measured tests (Ceres)");
+  cal_cmd->add_option("calibration", cal.calibration, "calibration TOML file")->required();
+  cal_cmd->add_option("-o,--output", cal.output, "fit HDF5 file to write (and OUT.params.toml beside it)")->required();
+  cal_cmd->add_option("--threads", cal.threads, "threads over the starts (default: the file's, or all cores)");
+  cal_cmd->add_flag("-q,--quiet", cal.quiet, "no progress and no solver summary");
+
   std::string params_prefix;
   bool params_markdown = false;
   CLI::App* params_cmd =
@@ -62,6 +70,7 @@ int main(int argc, char** argv) {
   params_cmd->add_flag("--markdown", params_markdown, "print the table as docs/parameters.md");
 
   CLI11_PARSE(app, argc, argv);
+  if (*cal_cmd) return haulsim::app::CalibrateCommand(cal);
   if (*params_cmd) {
     if (params_markdown) {
       std::fputs(haulsim::io::ParameterTableMarkdown().c_str(), stdout);

@@ -8,6 +8,8 @@ add_library(haulsim_io
   csv.cc
   layout.cc
   parameters.cc
+  measured.cc
+  calibration_spec.cc
   scenario.cc
   toml_reader.cc
   study.cc)
