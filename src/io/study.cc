@@ -6,6 +6,7 @@
 #include <map>
 #include <set>
 
+#include "io/hdf5_file.h"
 #include "io/layout.h"
 #include "io/outputs.h"
 #include "io/scenario.h"
@@ -147,14 +148,21 @@ StudySpec LoadStudyText(const std::string& text, const std::string& path, const 
     h.Done();
   }
 
-  // parameters: an array of tables
+  // parameters: an array of tables (none needed when a calibration is drawn from)
   const toml::node* pn = top.Node("parameter");
   top.Ignore("parameter");
-  if (!pn || !pn->is_array_of_tables() || pn->as_array()->empty())
+  const toml::node* cn = top.Node("calibration");
+  top.Ignore("calibration");
+  const bool has_cal = cn && cn->is_array_of_tables() && !cn->as_array()->empty();
+  if (cn && !has_cal) top.Fail(cn, "calibration", "must be [[calibration]] tables with file = \"FIT.h5\"");
+  if (!has_cal && (!pn || !pn->is_array_of_tables() || pn->as_array()->empty()))
     top.Fail(pn, "parameter", "needs at least one [[parameter]] table (path = \"...\" and a distribution)");
+  if (pn && !pn->is_array_of_tables())
+    top.Fail(pn, "parameter", "must be [[parameter]] tables (path = \"...\" and a distribution)");
   toml::array out_params;
   int idx = 0;
-  for (auto& e : *const_cast<toml::node*>(pn)->as_array()) {
+  toml::array empty_params;
+  for (auto& e : pn ? *const_cast<toml::node*>(pn)->as_array() : empty_params) {
     ++idx;
     toml::table* t = e.as_table();
     toml::table pout;
@@ -248,6 +256,79 @@ StudySpec LoadStudyText(const std::string& text, const std::string& path, const 
     out_params.push_back(std::move(pout));
   }
   out.insert_or_assign("parameter", std::move(out_params));
+  if (has_cal) {
+    toml::array out_cal;
+    int ci = 0;
+    for (auto& e : *const_cast<toml::node*>(cn)->as_array()) {
+      ++ci;
+      toml::table cout;
+      Reader r(e.as_table(), &cout, "calibration[" + std::to_string(ci) + "]", path);
+      const std::string file = r.Str("file", std::nullopt);
+      r.Done();
+      CalibrationDraw d;
+      d.file = (fs::path(file).is_absolute() ? fs::path(file) : base / file).lexically_normal().string();
+      d.line = static_cast<int>(e.source().begin.line);
+      cout.insert_or_assign("file", d.file);
+      const std::string where = path + ":" + std::to_string(d.line) + ": calibration[" + std::to_string(ci) + "]";
+      if (!fs::is_regular_file(d.file))
+        throw InputError(where + ": file = \"" + file + "\": not found (looked for " + d.file +
+                         "); make it with haulsim calibrate");
+      std::vector<std::string> names, paths, units;
+      std::vector<double> value, se, lo, hi, cov;
+      try {
+        H5File f(d.file, H5File::Mode::kRead);
+        if (f.ReadAttrString("/", "kind") != "calibration") throw InputError("not a calibration file");
+        names = f.ReadStrings("/parameters/name");
+        paths = f.ReadStrings("/parameters/path");
+        value = f.ReadVector("/parameters/value");
+        se = f.ReadVector("/parameters/std_error");
+        lo = f.ReadVector("/parameters/min");
+        hi = f.ReadVector("/parameters/max");
+        cov = f.ReadVector("/covariance");
+      } catch (const std::exception& err) {
+        throw InputError(where + ": " + d.file + " is not a readable haulsim calibrate output: " + err.what());
+      }
+      const std::size_t P = names.size();
+      std::vector<std::size_t> drawn;
+      for (std::size_t k = 0; k < P; ++k) {
+        std::vector<std::string> ps;
+        std::stringstream ss(paths[k]);
+        for (std::string q; std::getline(ss, q, ';');) ps.push_back(q);
+        if (std::isfinite(se[k]) && se[k] > 0.0) {
+          drawn.push_back(k);
+          ParameterSpec p;
+          p.path = ps[0];
+          p.more_paths.assign(ps.begin() + 1, ps.end());
+          p.name = names[k];
+          p.line = d.line;
+          p.units = "(the fit's unit)";
+          p.dist.kind = "calibration";
+          p.dist.mean = value[k];
+          p.dist.std = se[k];
+          p.dist.min = lo[k];
+          p.dist.max = hi[k];
+          p.calibration = static_cast<int>(st.calibrations.size());
+          p.calibration_index = static_cast<int>(d.names.size());
+          d.names.push_back(names[k]);
+          d.mean.push_back(value[k]);
+          d.lower.push_back(lo[k]);
+          d.upper.push_back(hi[k]);
+          st.parameters.push_back(p);
+        } else {
+          // no standard error: held at the fitted value
+          char buf[64];
+          std::snprintf(buf, sizeof buf, "%.17g", value[k]);
+          for (const std::string& q : ps) st.scenario_overrides.push_back(q + "=" + buf);
+        }
+      }
+      for (std::size_t a : drawn)
+        for (std::size_t b : drawn) d.covariance.push_back(cov[a * P + b]);
+      if (drawn.empty()) throw InputError(where + ": " + d.file + " has no fitted value with a standard error to draw");
+      st.calibrations.push_back(std::move(d));
+      out_cal.push_back(std::move(cout));
+    }
+    out.insert_or_assign("calibration", std::move(out_cal));
+  }
 
   // design checks that need the counts
   const int P = static_cast<int>(st.parameters.size());

@@ -24,6 +24,10 @@ struct ParameterSpec {
   std::vector<std::string> layouts;  // categorical consist.layout values
   std::string units;                // for messages; the run plan takes the unit from the parameter table
   int line = 0;                     // of its [[parameter]] table in the study file
+  // drawn jointly from a calibration (dist.kind "calibration"): its group in
+  // StudySpec::calibrations and its index there; further paths set to the same value
+  int calibration = -1, calibration_index = -1;
+  std::vector<std::string> more_paths;
   bool categorical() const { return !layouts.empty(); }
 };
 
@@ -31,6 +35,18 @@ struct LimitSpec {
   std::string output;
   double max = 0.0;        // in SI (converted from `unit`)
   std::string text;        // as written, e.g. "max_buff_force <= 2250 kN"
+};
+
+// A calibration the study draws from ([[calibration]]): the fitted values with a
+// standard error, jointly normal with the fitted covariance, truncated to the fit's
+// bounds. Values without a standard error (at a bound, not identifiable) are held at
+// their fitted value.
+struct CalibrationDraw {
+  std::string file;                    // the FIT.h5 (resolved)
+  int line = 0;
+  std::vector<std::string> names;      // drawn parameters
+  std::vector<double> mean, lower, upper;  // file units
+  std::vector<double> covariance;      // drawn x drawn, row-major
 };
 
 struct StudySpec {
@@ -43,7 +59,8 @@ struct StudySpec {
   int morris_levels = 4;
   int grid_levels = 3;
   std::uint64_t seed = 1;
-  std::vector<ParameterSpec> parameters;
+  std::vector<ParameterSpec> parameters;  // [[parameter]] tables, then the drawn calibration values
+  std::vector<CalibrationDraw> calibrations;
   std::vector<std::string> outputs;  // sweep outputs to store (io/outputs.h; default: all)
   std::vector<LimitSpec> limits;
   std::string on_failure = "continue";  // or "abort"

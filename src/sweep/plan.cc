@@ -28,7 +28,8 @@ Distribution ToDistribution(const io::DistributionSpec& d) {
   out.values = d.values;
   out.weights = d.weights;
   if (d.kind == "normal") out.kind = DistributionKind::kNormal;
-  else if (d.kind == "truncated_normal") out.kind = DistributionKind::kTruncatedNormal;
+  // a calibration's marginal (the joint draw replaces it, see JointCalibrationDraws)
+  else if (d.kind == "truncated_normal" || d.kind == "calibration") out.kind = DistributionKind::kTruncatedNormal;
   else if (d.kind == "lognormal") out.kind = DistributionKind::kLogNormal;
   else if (d.kind == "discrete") out.kind = DistributionKind::kDiscrete;
   else out.kind = DistributionKind::kUniform;
@@ -71,7 +72,7 @@ struct Support {
   bool unbounded_below = false, unbounded_above = false;
 };
 Support SupportOf(const io::DistributionSpec& d) {
-  if (d.kind == "uniform" || d.kind == "truncated_normal") return {d.min, d.max};
+  if (d.kind == "uniform" || d.kind == "truncated_normal" || d.kind == "calibration") return {d.min, d.max};
   if (d.kind == "normal") return {-INFINITY, INFINITY, true, true};
   if (d.kind == "lognormal") return {0.0, INFINITY, false, true};
   Support s{INFINITY, -INFINITY};
@@ -119,6 +120,45 @@ void CheckParameter(const io::StudySpec& st, std::size_t p, const TrainModel& no
       if (!b.InRange(v)) throw io::InputError(where + ": the value " + Show(v) + " is not allowed: must be in " + b.RangeText());
 }
 
+// Joint draws of a calibration's values: the multivariate normal of the fitted means
+// and covariance, truncated to the fit's bounds, as a deterministic map of the
+// design's unit-interval points u (one per value). Sequential conditioning on the
+// Cholesky factor L (the GHK construction): value i is mu_i + sum_{j<=i} L_ij z_j with
+// z_i drawn from a standard normal truncated so that value i stays inside its bounds
+// given z_1..z_{i-1}; z_i = Phi^-1(Phi(a) + u_i (Phi(b) - Phi(a))). With no bound
+// active this is exactly the multivariate normal; with bounds it is the GHK
+// importance distribution, close to the truncated normal when truncation is rare.
+std::vector<double> JointCalibrationDraw(const io::CalibrationDraw& c, const std::vector<double>& u) {
+  const std::size_t n = c.names.size();
+  std::vector<double> L(n * n, 0.0);  // Cholesky factor of the covariance
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j <= i; ++j) {
+      double v = c.covariance[i * n + j];
+      for (std::size_t k = 0; k < j; ++k) v -= L[i * n + k] * L[j * n + k];
+      if (i == j) {
+        L[i * n + i] = v > 0.0 ? std::sqrt(v) : 0.0;
+      } else {
+        L[i * n + j] = L[j * n + j] > 0.0 ? v / L[j * n + j] : 0.0;
+      }
+    }
+  }
+  std::vector<double> z(n, 0.0), x(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    double m = c.mean[i];
+    for (std::size_t j = 0; j < i; ++j) m += L[i * n + j] * z[j];
+    const double lii = L[i * n + i];
+    if (!(lii > 0.0)) {
+      x[i] = std::clamp(m, c.lower[i], c.upper[i]);
+      continue;
+    }
+    const double pa = NormalCdf((c.lower[i] - m) / lii), pb = NormalCdf((c.upper[i] - m) / lii);
+    const double p = std::clamp(pa + std::clamp(u[i], 1e-12, 1.0 - 1e-12) * (pb - pa), 1e-300, 1.0 - 1e-16);
+    z[i] = NormalQuantile(p);
+    x[i] = std::clamp(m + lii * z[i], c.lower[i], c.upper[i]);
+  }
+  return x;
+}
+
 }  // namespace
 
 RunPlan MakePlan(const io::StudySpec& study, const std::string* base_resolved) {
@@ -153,11 +193,13 @@ RunPlan MakePlan(const io::StudySpec& study, const std::string* base_resolved) {
   }
   // every parameter is a binding of the table, checked before any run
   plan.refs.resize(P);
+  plan.more_refs.resize(P);
   for (int p = 0; p < P; ++p) {
     const io::ParameterSpec& ps = study.parameters[p];
     if (ps.categorical()) continue;
     try {
       plan.refs[p] = io::ResolveParameter(plan.nominal[0], ps.path);
+      for (const std::string& more : ps.more_paths) plan.more_refs[p].push_back(io::ResolveParameter(plan.nominal[0], more));
     } catch (const io::InputError& err) {
       throw io::InputError(Where(study, static_cast<std::size_t>(p)) + ": " + err.what());
     }
@@ -216,9 +258,34 @@ RunPlan MakePlan(const io::StudySpec& study, const std::string* base_resolved) {
       plan.values[r * P + p] = v;
     }
   }
+  // values drawn from a calibration: jointly, from the same unit-interval points
+  for (std::size_t g = 0; g < study.calibrations.size(); ++g) {
+    const io::CalibrationDraw& c = study.calibrations[g];
+    std::vector<int> cols(c.names.size(), -1);
+    for (int p = 0; p < P; ++p)
+      if (study.parameters[p].calibration == static_cast<int>(g)) cols[study.parameters[p].calibration_index] = p;
+    std::vector<double> u(cols.size());
+    for (std::size_t r = 0; r < plan.rows; ++r) {
+      for (std::size_t i = 0; i < cols.size(); ++i) {
+        const int p = cols[i];
+        u[i] = s.method == DesignMethod::kGrid ? (plan.design.grid_index[r][p] + 0.5) / s.grid_levels[p]
+                                               : plan.design.at(r, p);
+      }
+      const std::vector<double> x = JointCalibrationDraw(c, u);
+      for (std::size_t i = 0; i < cols.size(); ++i) plan.values[r * P + cols[i]] = x[i];
+    }
+  }
   std::string id = study.text + "\n#seed " + std::to_string(study.seed);
   for (const std::string& o : study.overrides) id += "\n#set " + o;
   id += "\n#base\n" + plan.base_resolved;  // an edited base scenario is another study
+  for (const io::CalibrationDraw& c : study.calibrations) {  // so is a refitted calibration
+    std::ostringstream os;
+    os.precision(17);
+    os << "\n#calibration " << c.file;
+    for (double v : c.mean) os << " " << v;
+    for (double v : c.covariance) os << " " << v;
+    id += os.str();
+  }
   plan.hash = Fnv1a(id);
   // per-element parameters: their design column holds the mean of the run's draws
   for (int p = 0; p < P; ++p) {
@@ -241,6 +308,7 @@ RunPlan MakePlan(const io::StudySpec& study, const std::string* base_resolved) {
         TrainModel t = nm;
         if (ps.per == "all") {
           io::SetParameter(t, plan.refs[p], v);
+          for (const io::ParameterRef& more : plan.more_refs[p]) io::SetParameter(t, more, v);
         } else {
           for (std::size_t e : io::ParameterElements(t, plan.refs[p])) io::SetElementParameter(t, plan.refs[p], e, v);
         }
@@ -272,6 +340,7 @@ TrainModel BuildRunModel(const RunPlan& plan, std::size_t k, std::vector<double>
     const io::ParameterSpec& ps = plan.study.parameters[p];
     if (ps.categorical() || ps.per != "all") continue;
     io::SetParameter(m, plan.refs[p], plan.values[k * P + p]);
+    for (const io::ParameterRef& more : plan.more_refs[p]) io::SetParameter(m, more, plan.values[k * P + p]);
   }
   for (std::size_t p = 0; p < P; ++p) {
     const io::ParameterSpec& ps = plan.study.parameters[p];

@@ -41,6 +41,7 @@ struct RunPlan {
   // parameter (route and vehicle library read once, shared by all runs).
   std::vector<TrainModel> nominal;
   std::vector<io::ParameterRef> refs;   // per parameter: its binding (none for the layout)
+  std::vector<std::vector<io::ParameterRef>> more_refs;  // per parameter: further paths set to the same value
   std::vector<std::vector<std::vector<std::size_t>>> elements;  // [layout][parameter]: per-element targets
   std::size_t P() const { return names.size(); }
   std::size_t LayoutOf(std::size_t run) const {

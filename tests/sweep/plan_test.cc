@@ -3,6 +3,7 @@
 // scenario read by the scenario reader; and a study is checked before its first run.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +11,7 @@
 #include <string>
 
 #include "engine/simulation.h"
+#include "io/hdf5_file.h"
 #include "io/input_error.h"
 #include "io/scenario.h"
 #include "io/study.h"
@@ -190,6 +192,63 @@ TEST_F(PlanTest, StudiesOutsideTheTableAreRefusedBeforeAnyRun) {
   e = Refusal(dir_, "path = \"draft_gears.MT2.slak_mm\"\nmin = 4.0\nmax = 8.0\n");
   EXPECT_NE(e.find("slack_mm"), std::string::npos) << e;
   EXPECT_EQ(Refusal(dir_, "path = \"draft_gears.MT2.slack_mm\"\nmin = 0.0\nmax = 25.0\n"), "(accepted)");
+}
+
+// A calibration output (the layout haulsim calibrate writes) with two correlated
+// values and one held at a bound.
+void WriteFit(const std::string& path) {
+  io::H5File f(path, io::H5File::Mode::kCreate);
+  f.SetAttr("/", "kind", "calibration");
+  f.WriteStrings("/parameters/name", {"preload", "slack", "angle"}, "1");
+  f.WriteStrings("/parameters/path",
+                 {"draft_gears.MT2.buff.preload_kN;draft_gears.MT2.draft.preload_kN", "draft_gears.MT2.slack_mm",
+                  "draft_gears.MT2.buff.wedge_angle_deg"},
+                 "1");
+  f.WriteVector("/parameters/value", {220.0, 11.0, 34.0}, "mixed");
+  f.WriteVector("/parameters/std_error", {20.0, 1.5, NAN}, "mixed");
+  f.WriteVector("/parameters/min", {150.0, 8.0, 26.0}, "mixed");
+  f.WriteVector("/parameters/max", {300.0, 20.0, 34.0}, "mixed");
+  const double c = 0.8 * 20.0 * 1.5;
+  f.WriteMatrix("/covariance", 3, 3, {400.0, c, NAN, c, 2.25, NAN, NAN, NAN, NAN}, "mixed");
+}
+
+TEST_F(PlanTest, CalibratedValuesAreDrawnJointlyWithinTheirBounds) {
+  Write("base.toml", Base());
+  WriteFit(dir_ + "/fit.h5");
+  const RunPlan plan = MakePlan(io::LoadStudy(Write("study.toml",
+                                                    "scenario = \"base.toml\"\nseed = 3\ndesign = \"lhs\"\nsamples = 4000\n"
+                                                    "[[calibration]]\nfile = \"fit.h5\"\n")));
+  ASSERT_EQ(plan.P(), 2u);  // the angle has no standard error: held, not drawn
+  double m0 = 0, m1 = 0;
+  const std::size_t N = plan.rows;
+  const double Nd = static_cast<double>(N);
+  for (std::size_t r = 0; r < N; ++r) {
+    const double a = plan.values[r * 2], b = plan.values[r * 2 + 1];
+    ASSERT_GE(a, 150.0);
+    ASSERT_LE(a, 300.0);
+    ASSERT_GE(b, 8.0);
+    ASSERT_LE(b, 20.0);
+    m0 += a / Nd;
+    m1 += b / Nd;
+  }
+  double v0 = 0, v1 = 0, c01 = 0;
+  for (std::size_t r = 0; r < N; ++r) {
+    const double a = plan.values[r * 2] - m0, b = plan.values[r * 2 + 1] - m1;
+    v0 += a * a / Nd;
+    v1 += b * b / Nd;
+    c01 += a * b / Nd;
+  }
+  // truncation at 150 and 8 (3.5 and 2 sigma) is mild: the moments stay close
+  EXPECT_NEAR(m0, 220.0, 1.0);
+  EXPECT_NEAR(std::sqrt(v0), 20.0, 1.0);
+  EXPECT_NEAR(std::sqrt(v1), 1.5, 0.12);
+  EXPECT_NEAR(c01 / std::sqrt(v0 * v1), 0.8, 0.03);
+  // a run sets every path of a value, and the held value comes from the fit
+  const TrainModel m = BuildRunModel(plan, 7);
+  EXPECT_EQ(m.connections[0].buff.preload_N, plan.values[7 * 2] * 1000.0);
+  EXPECT_EQ(m.connections[0].draft.preload_N, plan.values[7 * 2] * 1000.0);
+  EXPECT_EQ(m.connections[0].slack_m, plan.values[7 * 2 + 1] / 1000.0);
+  EXPECT_NEAR(std::atan(m.connections[0].buff.tan_wedge_angle) * 180.0 / M_PI, 34.0, 1e-9);
 }
 
 }  // namespace
