@@ -28,6 +28,7 @@ target_include_directories(grade_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 haulsim_test(layout_test io/layout_test.cc haulsim::io)
 haulsim_test(scenario_test io/scenario_test.cc haulsim::io)
 haulsim_test(parameters_test io/parameters_test.cc haulsim::io)
+haulsim_test(measured_test io/measured_test.cc haulsim::io)
 haulsim_test(trip_test validation/trip_test.cc haulsim::io)
 target_include_directories(trip_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 

@@ -10,7 +10,8 @@ add_library(haulsim_io
   parameters.cc
   scenario.cc
   toml_reader.cc
-  study.cc)
+  study.cc
+  measured.cc)
 add_library(haulsim::io ALIAS haulsim_io)
 target_include_directories(haulsim_io PUBLIC ${PROJECT_SOURCE_DIR}/src PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(haulsim_io PUBLIC haulsim::engine tomlplusplus::tomlplusplus PRIVATE ${HDF5_C_LIBRARIES})

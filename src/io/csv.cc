@@ -29,6 +29,11 @@ std::vector<std::string> Split(const std::string& line) {
   return out;
 }
 
+bool IsNanWord(const std::string& s) {
+  return s.size() == 3 && (s[0] == 'n' || s[0] == 'N') && (s[1] == 'a' || s[1] == 'A') &&
+         (s[2] == 'n' || s[2] == 'N');
+}
+
 [[noreturn]] void Fail(const std::string& path, int line, const std::string& what) {
   std::ostringstream os;
   os << path;
@@ -45,7 +50,7 @@ int CsvTable::Column(const std::string& name) const {
   return -1;
 }
 
-CsvTable ReadCsv(const std::string& path) {
+CsvTable ReadCsv(const std::string& path, bool nan_cells) {
   std::ifstream in(path);
   if (!in) Fail(path, 0, std::string("cannot open file (") + std::strerror(errno) + ")");
   CsvTable t;
@@ -59,6 +64,7 @@ CsvTable ReadCsv(const std::string& path) {
     std::vector<std::string> cells = Split(line);
     if (t.names.empty()) {
       t.names = cells;
+      t.header_line = ln;
       t.columns.assign(cells.size(), {});
       for (const std::string& n : cells)
         if (n.empty()) Fail(path, ln, "empty column name in the header row");
@@ -70,7 +76,7 @@ CsvTable ReadCsv(const std::string& path) {
     cells.resize(t.names.size());
     for (std::size_t c = 0; c < cells.size(); ++c) {
       double v = std::nan("");
-      if (!cells[c].empty()) {
+      if (!cells[c].empty() && !(nan_cells && IsNanWord(cells[c]))) {
         char* end = nullptr;
         errno = 0;
         v = std::strtod(cells[c].c_str(), &end);

@@ -18,11 +18,14 @@ struct CsvTable {
   std::vector<std::string> names;
   std::vector<std::vector<double>> columns;  // columns[c][row]
   std::vector<int> line;                     // file line of each row (1-based)
+  int header_line = 0;                       // file line of the header row
   int Column(const std::string& name) const;  // -1 if absent
   std::size_t rows() const { return line.size(); }
 };
 
-CsvTable ReadCsv(const std::string& path);
+// With `nan_cells`, a cell reading "nan" (any case) is taken as NaN like an empty
+// cell, so that the caller can name the channel it breaks; otherwise it is an error.
+CsvTable ReadCsv(const std::string& path, bool nan_cells = false);
 
 // Route CSV: position_m (or position_km), elevation_m (or grade_permille),
 // curve_radius_m (0 or empty: tangent), speed_limit_kmh. See docs/scenario.md.

@@ -30,6 +30,9 @@ struct MeasuredChannel {
   int vehicle = -1;       // speed and pressure channels: vehicle index from the lead (0)
   double noise = 0.0;     // one standard deviation, SI (0: not known)
   std::vector<double> values;  // SI, signed and offset-corrected, one per sample
+  std::string sign;       // the sign convention as written ("" where none applies)
+  double offset = 0.0;    // the offset removed, SI, in the CSV's sign (before flipping)
+  int meta_line = 0;      // the line of its [[channel]] table in the metadata
 };
 
 struct MeasuredTest {
@@ -40,6 +43,9 @@ struct MeasuredTest {
   std::string description;
   double sample_rate_Hz = 0.0;
   std::vector<double> time_s;  // strictly increasing, from the metadata's time column
+  std::vector<int> csv_line;   // the CSV file line of each sample (for messages)
+  std::string time_channel;    // the name of the time channel
+  std::string time_zero;       // "neutral" (impact) or "application" (brake rig)
   std::vector<MeasuredChannel> channels;
   // impact tests: two wagons, the rear one (vehicle 1) running into the standing front
   // one (vehicle 0) at `impact_speed_mps`; t = 0 when the connection is at neutral
@@ -49,6 +55,7 @@ struct MeasuredTest {
   int cars = 0;
   std::string application;       // "full_service" or "emergency"
   double reduction_Pa = 0.0;     // brake-pipe reduction (service applications)
+  double car_length_m = 0.0;     // brake-pipe length per car, if given (0: not given)
   double duration_s() const { return time_s.empty() ? 0.0 : time_s.back() - time_s.front(); }
   // The channel of a quantity (and vehicle, for speed and pressure); nullptr if none.
   const MeasuredChannel* Find(Quantity q, int vehicle = -1) const;
