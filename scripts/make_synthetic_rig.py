@@ -29,7 +29,7 @@ import os
 
 import numpy as np
 
-SEED = 20140306  # base seed; full service adds 1, emergency adds 2
+SEED = 20140306  # base seed; full service adds 1, emergency adds 2, the 100 kPa service 3
 
 CARS = 120
 CAR_LENGTH_M = 12.0               # brake pipe per car; car i is at s = (i + 0.5) * 12 m
@@ -52,6 +52,18 @@ APPLICATIONS = {
         tau_lead_s=7.0,          # main-fill time constant at the lead ...
         tau_growth_m=2500.0,     # ... times (1 + s / tau_growth_m)
     ),
+    # a partial service application, held out by the shipped calibration: the
+    # generating valve gives about 2.55 kPa of cylinder pressure per kPa of reduction
+    "service_100kPa": dict(
+        reduction_kPa=100.0,
+        front_speed_mps=178.0,
+        front_slow_m=3000.0,
+        jump_kPa=40.0,
+        jump_tau_s=0.5,
+        max_kPa=255.0,
+        tau_lead_s=6.0,
+        tau_growth_m=2500.0,
+    ),
     "emergency": dict(
         front_speed_mps=250.0,
         front_slow_m=6000.0,
@@ -73,7 +85,7 @@ def pressure_kpa(application, law, s, t):
     """Cylinder pressure (kPa, gauge) at distance s (m) from the lead, times t (s)."""
     tau = np.maximum(0.0, t - arrival_s(law, s))
     tau_main = law["tau_lead_s"] * (1.0 + s / law["tau_growth_m"])
-    if application == "full_service":
+    if application != "emergency":
         jump = law["jump_kPa"] * (1.0 - np.exp(-tau / law["jump_tau_s"]))
         main = (law["max_kPa"] - law["jump_kPa"]) * (1.0 - np.exp(-tau / tau_main))
         return jump + main
@@ -105,9 +117,11 @@ def write_test(out_dir, application, seed_add):
         f.write("\n".join(lines) + "\n")
 
     what = ("a full-service application (170 kPa brake-pipe reduction)" if application == "full_service"
-            else "an emergency application")
+            else "a service application (%.0f kPa brake-pipe reduction)" % law["reduction_kPa"]
+            if application != "emergency" else "an emergency application")
     reduction = ('reduction_kPa = %.1f       # brake-pipe reduction\n' % law["reduction_kPa"]
-                 if application == "full_service" else "")
+                 if application != "emergency" else "")
+    kind = "service" if application.startswith("service") else application
     meta = f"""# Metadata of {test_id}.csv (format: docs/measured-data.md). SYNTHETIC: see README.md.
 type = "brake_rig"
 data = "{test_id}.csv"
@@ -116,7 +130,7 @@ sample_rate_Hz = {SAMPLE_HZ}.0
 
 [brake_rig]
 cars = {CARS}
-application = "{application}"
+application = "{kind}"
 {reduction}car_length_m = {CAR_LENGTH_M:.1f}          # brake pipe per car
 time_zero = "application"   # t = 0 when the driver's brake valve is moved
 
@@ -156,6 +170,7 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     write_test(args.out, "full_service", 1)
     write_test(args.out, "emergency", 2)
+    write_test(args.out, "service_100kPa", 3)
 
 
 if __name__ == "__main__":

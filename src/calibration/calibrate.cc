@@ -410,7 +410,7 @@ std::string FormatReport(const io::CalibrationSpec& spec, const FitResult& r) {
   std::size_t w = 9;
   for (const FitParameter& p : r.params) w = std::max(w, p.name.size());
   os << "  " << std::left << std::setw(static_cast<int>(w)) << "parameter" << "  " << std::setw(12) << "value"
-     << std::setw(12) << "std error" << std::setw(26) << "95 % interval" << "unit   bounds\n";
+     << std::setw(12) << "std error" << std::setw(26) << "95 % interval" << std::setw(13) << "unit" << "bounds\n";
   for (std::size_t p = 0; p < P; ++p) {
     const FitParameter& fp = r.params[p];
     os << "  " << std::setw(static_cast<int>(w)) << fp.name << "  " << std::setw(12) << Num(r.value[p]);
@@ -424,14 +424,14 @@ std::string FormatReport(const io::CalibrationSpec& spec, const FitResult& r) {
     } else {
       os << std::setw(38) << "(no covariance)";
     }
-    os << std::setw(7) << (fp.unit.empty() ? "1" : fp.unit) << "[" << Num(fp.min) << ", " << Num(fp.max) << "]\n";
+    os << std::setw(13) << (fp.unit.empty() ? "1" : fp.unit) << "[" << Num(fp.min) << ", " << Num(fp.max) << "]\n";
   }
   os << "\n  correlation:\n";
   for (std::size_t i = 0; i < P; ++i) {
     os << "  " << std::setw(static_cast<int>(w)) << r.params[i].name;
     for (std::size_t j = 0; j < P; ++j) {
       const double c = r.correlation[i * P + j];
-      os << std::right << std::setw(8) << (std::isfinite(c) ? Num(c, 3) : "-") << std::left;
+      os << " " << std::right << std::setw(8) << (std::isfinite(c) ? Num(c, 3) : "-") << std::left;
     }
     os << "\n";
   }

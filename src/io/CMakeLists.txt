@@ -12,8 +12,7 @@ add_library(haulsim_io
   calibration_spec.cc
   scenario.cc
   toml_reader.cc
-  study.cc
-  measured.cc)
+  study.cc)
 add_library(haulsim::io ALIAS haulsim_io)
 target_include_directories(haulsim_io PUBLIC ${PROJECT_SOURCE_DIR}/src PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(haulsim_io PUBLIC haulsim::engine tomlplusplus::tomlplusplus PRIVATE ${HDF5_C_LIBRARIES})

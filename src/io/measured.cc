@@ -300,14 +300,14 @@ MeasuredTest ReadMeasuredTest(const std::string& meta_path) {
     t.cars = rig.Int("cars", 1, 1, 10000);
     vehicles = t.cars;
     t.application = rig.Str("application", std::nullopt);
-    if (t.application != "full_service" && t.application != "emergency")
+    if (t.application != "full_service" && t.application != "service" && t.application != "emergency")
       rig.Fail(rig.Node("application"), "application",
-               "= \"" + t.application + "\" is not allowed: must be one of \"full_service\", \"emergency\"");
-    if (t.application == "full_service") {
+               "= \"" + t.application + "\" is not allowed: must be one of \"full_service\", \"service\", \"emergency\"");
+    if (t.application != "emergency") {
       t.reduction_Pa = rig.Num("reduction_kPa", std::nullopt, 0.0, 1000.0, "kPa", true) * 1e3;
     } else if (rig.Has("reduction_kPa")) {
       rig.Fail(rig.Node("reduction_kPa"), "reduction_kPa",
-               "applies to full_service only (an emergency application vents the whole brake pipe)");
+               "applies to service applications only (an emergency application vents the whole brake pipe)");
     }
     if (rig.Has("car_length_m")) t.car_length_m = rig.Num("car_length_m", std::nullopt, 0.0, 100.0, "m", true);
     t.time_zero = rig.Str("time_zero", std::nullopt);
