@@ -6,8 +6,12 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <numeric>
 #include <sstream>
+
+#include <Eigen/Core>
+#include <Eigen/QR>
 
 #include "io/hdf5_file.h"
 #include "io/study.h"
@@ -187,46 +191,76 @@ double Pearson(const std::vector<double>& a, const std::vector<double>& b) {
 
 double Spearman(const std::vector<double>& a, const std::vector<double>& b) { return Pearson(Ranks(a), Ranks(b)); }
 
-std::vector<double> Src(const std::vector<double>& x, const std::vector<double>& y, int P) {
-  // least squares on standardised variables: (Z'Z) beta = Z'y, by Gaussian elimination
+SrcFit StandardisedRegression(const std::vector<double>& x, const std::vector<double>& y, int P) {
+  // Least squares on standardised variables by a column-pivoting Householder QR of the
+  // design Z itself: the normal equations Z'Z beta = Z'y would square its condition number.
+  const double eps = std::numeric_limits<double>::epsilon();
   const std::size_t n = y.size();
+  SrcFit fit;
+  fit.beta.assign(P, NAN);
+  fit.constant.assign(P, false);
+  if (P <= 0 || n == 0) return fit;
+  // A column (or y) is constant when its values differ by no more than their rounding:
+  // its standardised values would be noise.
+  auto constant = [&](double lo, double hi) { return hi - lo <= 4 * eps * std::max(std::abs(lo), std::abs(hi)); };
+  std::vector<int> live;  // the non-constant parameters, the columns of Z
   std::vector<double> mx(P), sx(P);
+  double kappa = 1.0;
   for (int i = 0; i < P; ++i) {
     std::vector<double> c(n);
     for (std::size_t r = 0; r < n; ++r) c[r] = x[r * P + i];
+    const auto [lo, hi] = std::minmax_element(c.begin(), c.end());
     mx[i] = Mean(c);
     sx[i] = std::sqrt(Variance(c));
+    if (constant(*lo, *hi) || !(sx[i] > 0)) {
+      fit.constant[i] = true;
+      continue;
+    }
+    live.push_back(i);
+    kappa = std::max(kappa, std::max(std::abs(*lo), std::abs(*hi)) / sx[i]);
   }
+  const Eigen::Index m = static_cast<Eigen::Index>(live.size()), rows = static_cast<Eigen::Index>(n);
+  if (m == 0) return fit;
+  Eigen::MatrixXd Z(rows, m);
+  for (Eigen::Index k = 0; k < m; ++k)
+    for (Eigen::Index r = 0; r < rows; ++r) Z(r, k) = (x[r * P + live[k]] - mx[live[k]]) / sx[live[k]];
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(Z.rows(), Z.cols());
+  qr.setThreshold(static_cast<double>(std::max<Eigen::Index>(rows, P)) * eps * kappa);
+  qr.compute(Z);
+  const Eigen::Index r = qr.rank();
+  fit.rank = static_cast<int>(r);
+  const auto [ylo, yhi] = std::minmax_element(y.begin(), y.end());
   const double my = Mean(y), sy = std::sqrt(Variance(y));
-  std::vector<double> A(static_cast<std::size_t>(P) * P, 0.0), rhs(P, 0.0);
-  for (std::size_t r = 0; r < n; ++r) {
-    for (int i = 0; i < P; ++i) {
-      const double zi = sx[i] > 0 ? (x[r * P + i] - mx[i]) / sx[i] : 0.0;
-      rhs[i] += zi * (sy > 0 ? (y[r] - my) / sy : 0.0);
-      for (int j = 0; j < P; ++j) A[i * P + j] += zi * (sx[j] > 0 ? (x[r * P + j] - mx[j]) / sx[j] : 0.0);
-    }
+  fit.constant_output = constant(*ylo, *yhi) || !(sy > 0);
+  if (r == 0 || fit.constant_output) return fit;
+  // Which coefficients the design identifies: those whose unit vector is orthogonal to
+  // its null space. In pivoted order Z Pi = Q [R11 R12; 0 ~0], the null space is spanned
+  // by [-R11^-1 R12; I]; orthonormalised, its row k is the component of e_k along it.
+  const auto R11 = qr.matrixR().topLeftCorner(r, r).triangularView<Eigen::Upper>();
+  std::vector<bool> identified(static_cast<std::size_t>(m), false);
+  for (Eigen::Index k = 0; k < r; ++k) identified[static_cast<std::size_t>(k)] = true;
+  if (r < m) {
+    Eigen::MatrixXd K(m, m - r);
+    K.topRows(r) = -(R11.solve(qr.matrixR().topRightCorner(r, m - r)));
+    K.bottomRows(m - r).setIdentity();
+    const Eigen::HouseholderQR<Eigen::MatrixXd> kq(K);
+    const Eigen::MatrixXd basis = kq.householderQ() * Eigen::MatrixXd::Identity(m, m - r);
+    for (Eigen::Index k = 0; k < r; ++k)
+      identified[static_cast<std::size_t>(k)] = basis.row(k).norm() <= std::sqrt(eps);
   }
-  for (int i = 0; i < P; ++i)
-    if (A[i * P + i] == 0.0) A[i * P + i] = 1.0;  // constant column: coefficient 0
-  for (int c = 0; c < P; ++c) {
-    int piv = c;
-    for (int r = c + 1; r < P; ++r)
-      if (std::abs(A[r * P + c]) > std::abs(A[piv * P + c])) piv = r;
-    for (int j = 0; j < P; ++j) std::swap(A[c * P + j], A[piv * P + j]);
-    std::swap(rhs[c], rhs[piv]);
-    for (int r = c + 1; r < P; ++r) {
-      const double f = A[r * P + c] / A[c * P + c];
-      for (int j = c; j < P; ++j) A[r * P + j] -= f * A[c * P + j];
-      rhs[r] -= f * rhs[c];
-    }
-  }
-  std::vector<double> beta(P, 0.0);
-  for (int i = P - 1; i >= 0; --i) {
-    double s = rhs[i];
-    for (int j = i + 1; j < P; ++j) s -= A[i * P + j] * beta[j];
-    beta[i] = s / A[i * P + i];
-  }
-  return beta;
+  // The basic solution (dependent columns at zero): its identified entries are those of
+  // every least-squares solution.
+  Eigen::VectorXd z(rows);
+  for (Eigen::Index i = 0; i < rows; ++i) z(i) = (y[i] - my) / sy;
+  const Eigen::VectorXd qtz = qr.householderQ().adjoint() * z;
+  const Eigen::VectorXd b = R11.solve(qtz.head(r));
+  for (Eigen::Index k = 0; k < r; ++k)
+    if (identified[static_cast<std::size_t>(k)]) fit.beta[live[qr.colsPermutation().indices()(k)]] = b(k);
+  return fit;
+}
+
+std::vector<double> Src(const std::vector<double>& x, const std::vector<double>& y, int P) {
+  return StandardisedRegression(x, y, P).beta;
 }
 
 namespace {
@@ -251,6 +285,7 @@ struct Table {
   std::string name;
   std::vector<std::string> header;
   std::vector<std::vector<std::string>> rows;
+  std::vector<std::string> notes = {};  // printed under the table, not in its CSV
 };
 
 std::string Num(double v) {
@@ -273,6 +308,7 @@ void PrintTable(std::ostream& os, const Table& t) {
   };
   line(t.header);
   for (const auto& r : t.rows) line(r);
+  for (const std::string& n : t.notes) os << "  note: " << n << "\n";
 }
 
 void WriteCsv(const std::string& dir, const Table& t) {
@@ -434,15 +470,38 @@ int ComputeStatistics(const std::string& path, const std::string& csv_dir, bool 
         y.push_back(Y[o][i]);
         for (int p = 0; p < P; ++p) x.push_back(design[i * P + p]);
       }
-      const std::vector<double> b = use.size() > static_cast<std::size_t>(P) ? Src(x, y, P) : std::vector<double>(P, NAN);
+      auto name_of = [&](int p) { return p < static_cast<int>(names.size()) ? names[p] : std::to_string(p); };
+      std::vector<double> b(P, NAN);
+      if (use.size() > static_cast<std::size_t>(P)) {
+        const SrcFit fit = StandardisedRegression(x, y, P);
+        b = fit.beta;
+        // say why a coefficient is NaN rather than leave a bare "nan" in the table
+        std::string constant, collinear;
+        for (int p = 0; p < P; ++p)
+          if (std::isnan(b[p])) (fit.constant[p] ? constant : collinear) += (std::string(", ") + name_of(p));
+        if (fit.constant_output) {
+          corr.notes.push_back("src of " + outputs[o] + " is nan: the output is constant over the done runs");
+        } else {
+          if (!constant.empty())
+            corr.notes.push_back("src of " + outputs[o] + " is nan for " + constant.substr(2) +
+                                 ": constant over the done runs");
+          if (!collinear.empty())
+            corr.notes.push_back("src of " + outputs[o] + " is nan for " + collinear.substr(2) +
+                                 ": collinear parameters (the standardised design has rank " +
+                                 std::to_string(fit.rank) + " of " + std::to_string(P) +
+                                 "), so their coefficients are not identifiable");
+        }
+      } else if (P > 0) {
+        corr.notes.push_back("src of " + outputs[o] + " is nan: " + std::to_string(use.size()) + " done run(s) for " +
+                             std::to_string(P) + " parameter(s); the regression needs more runs than parameters");
+      }
       for (int p = 0; p < P; ++p) {
         std::vector<double> c;
         for (std::size_t i : use) c.push_back(design[i * P + p]);
         pear.push_back(Pearson(c, y));
         spear.push_back(Spearman(c, y));
         src.push_back(b[p]);
-        corr.rows.push_back({outputs[o], p < static_cast<int>(names.size()) ? names[p] : std::to_string(p),
-                             Num(pear.back()), Num(spear.back()), Num(src.back())});
+        corr.rows.push_back({outputs[o], name_of(p), Num(pear.back()), Num(spear.back()), Num(src.back())});
       }
     }
     for (auto [name, v] : {std::pair<const char*, std::vector<double>*>{"pearson", &pear}, {"spearman", &spear},

@@ -9,7 +9,10 @@
 //  * Morris designs: mu* and sigma of the elementary effects, with each parameter
 //    scaled to [0, 1] by its range over the design;
 //  * any design: Pearson and Spearman correlations and standardised regression
-//    coefficients of each output on each parameter.
+//    coefficients (SRC) of each output on each parameter: least squares on the
+//    standardised design by a column-pivoting Householder QR (Eigen), NaN for every
+//    parameter whose coefficient the design cannot identify (a constant parameter,
+//    collinear parameters) rather than an arbitrary number.
 #pragma once
 
 #include <cstdint>
@@ -42,8 +45,24 @@ MorrisIndices MorrisEffects(const std::vector<double>& x, const std::vector<doub
 
 double Pearson(const std::vector<double>& a, const std::vector<double>& b);
 double Spearman(const std::vector<double>& a, const std::vector<double>& b);
-// Standardised regression coefficients of y on the columns of x (rows x P).
-std::vector<double> Src(const std::vector<double>& x, const std::vector<double>& y, int P);
+// Standardised regression coefficients of y on the columns of x (rows x P): the least-
+// squares coefficients of (y - mean) / sd on every (x_i - mean) / sd (population sd),
+// from a column-pivoting Householder QR of that standardised design. Its numerical
+// rank counts the pivots |R_kk| > tol |R_00|, tol = max(rows, P) eps kappa, where
+// kappa >= 1 is the largest max|x_i| / sd(x_i) (how much centring magnifies the
+// rounding of the inputs). A parameter's SRC is NaN when the design does not identify
+// it: the parameter is constant, or its unit vector has a component above sqrt(eps)
+// along the design's null space (it is collinear with others; every parameter of the
+// dependence gets NaN, the rest keep their exact values). All are NaN when y is
+// constant or there are no rows.
+struct SrcFit {
+  std::vector<double> beta;     // per parameter; NaN where not identifiable
+  std::vector<bool> constant;   // per parameter: constant over the rows
+  int rank = 0;                 // numerical rank of the standardised design
+  bool constant_output = false;
+};
+SrcFit StandardisedRegression(const std::vector<double>& x, const std::vector<double>& y, int P);
+std::vector<double> Src(const std::vector<double>& x, const std::vector<double>& y, int P);  // its beta
 
 // Recomputes /statistics and /sensitivity of a sweep file; prints tables to `out`
 // and, if csv_dir is not empty, one CSV per table. Returns the process exit code.

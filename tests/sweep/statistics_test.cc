@@ -213,5 +213,130 @@ TEST(Correlation, PearsonSpearmanAndSrcOfALinearModel) {
   EXPECT_NEAR(src[0] * src[0] + src[1] * src[1] + 2 * src[0] * src[1] * Pearson(c0, c1), 1.0, 1e-9);
 }
 
+// Deterministic, well-spread inputs in [-0.5, 0.5): fractional parts of i times an irrational.
+double Frac(int i, double alpha) { return std::fmod(i * alpha, 1.0) - 0.5; }
+
+// The population standard deviation, accumulated in long double.
+double Sd(const std::vector<double>& x, int P, int col) {
+  const std::size_t n = x.size() / P;
+  long double m = 0, s = 0;
+  for (std::size_t r = 0; r < n; ++r) m += x[r * P + col];
+  m /= static_cast<long double>(n);
+  for (std::size_t r = 0; r < n; ++r) s += (x[r * P + col] - m) * (x[r * P + col] - m);
+  return static_cast<double>(std::sqrt(s / static_cast<long double>(n)));
+}
+
+// y = sum c_j x_j exactly, so the SRCs are known: c_j sd(x_j) / sd(y).
+std::vector<double> Combine(const std::vector<double>& x, int P, const std::vector<double>& c) {
+  std::vector<double> y(x.size() / P, 0.0);
+  for (std::size_t r = 0; r < y.size(); ++r)
+    for (int j = 0; j < P; ++j) y[r] += c[j] * x[r * P + j];
+  return y;
+}
+
+TEST(Correlation, SrcOfStronglyCorrelatedInputsToRoundingNotToConditionSquared) {
+  // x2 = rho x1 + sqrt(1 - rho^2) e: cond(Z) ~ sqrt(2 / (1 - |rho|)), cond(Z'Z) its square. At
+  // 1 - |rho| = 1e-10, cond(Z'Z) ~ 2e10, so normal equations keep ~6 digits; the QR keeps ~11.
+  for (double rho : {0.9999, -0.9999, 1 - 1e-10, -(1 - 1e-10)}) {
+    const int n = 1000, P = 2;
+    std::vector<double> x;
+    for (int i = 0; i < n; ++i) {
+      const double u = Frac(i, 0.6180339887498949), e = Frac(i, 0.4142135623730951);
+      x.push_back(50.0 + 10.0 * u);
+      x.push_back(50.0 + 10.0 * (rho * u + std::sqrt(1 - rho * rho) * e));
+    }
+    const std::vector<double> c{2.0, -1.0};
+    const std::vector<double> y = Combine(x, P, c);
+    const double sy = Sd(y, 1, 0);
+    const SrcFit fit = StandardisedRegression(x, y, P);
+    EXPECT_EQ(fit.rank, 2) << "rho " << rho;  // ill-conditioned, not rank-deficient
+    for (int j = 0; j < P; ++j) {
+      const double want = c[j] * Sd(x, P, j) / sy;
+      EXPECT_NEAR(fit.beta[j], want, 1e-8 * std::abs(want)) << "x" << j + 1 << ", rho " << rho;
+    }
+  }
+}
+
+TEST(Correlation, SrcIsNanForParametersTheDesignCannotIdentify) {
+  const int n = 400, P = 4;
+  // x3 is x1 again (a duplicated column), then x3 = 3 x1 + 7 (collinear, not bit-identical,
+  // on a large offset so that centring magnifies rounding): x1 and x3 are NaN, x2 and x4 exact.
+  for (int variant = 0; variant < 2; ++variant) {
+    std::vector<double> x;
+    for (int i = 0; i < n; ++i) {
+      const double x1 = variant ? 1e4 + 100.0 * Frac(i, 0.6180339887498949) : Frac(i, 0.6180339887498949);
+      x.insert(x.end(), {x1, Frac(i, 0.4142135623730951), variant ? 3 * x1 + 7 : x1, Frac(i, 0.7320508075688772)});
+    }
+    const std::vector<double> c{2.0, 0.5, 1.0, -3.0};
+    const std::vector<double> y = Combine(x, P, c);
+    const double sy = Sd(y, 1, 0);
+    const SrcFit fit = StandardisedRegression(x, y, P);
+    EXPECT_EQ(fit.rank, 3) << "variant " << variant;
+    EXPECT_TRUE(std::isnan(fit.beta[0])) << "variant " << variant;
+    EXPECT_TRUE(std::isnan(fit.beta[2])) << "variant " << variant;
+    EXPECT_FALSE(fit.constant[0] || fit.constant[2]);
+    for (int j : {1, 3}) {
+      const double want = c[j] * Sd(x, P, j) / sy;
+      EXPECT_NEAR(fit.beta[j], want, 1e-10 * std::abs(want)) << "x" << j + 1 << ", variant " << variant;
+    }
+  }
+  // a constant parameter: NaN (flagged constant); the others exact
+  {
+    std::vector<double> x;
+    for (int i = 0; i < n; ++i) x.insert(x.end(), {Frac(i, 0.6180339887498949), 0.1, Frac(i, 0.4142135623730951)});
+    const std::vector<double> c{1.0, 4.0, -2.0};
+    const std::vector<double> y = Combine(x, 3, c);
+    const double sy = Sd(y, 1, 0);
+    const SrcFit fit = StandardisedRegression(x, y, 3);
+    EXPECT_EQ(fit.rank, 2);
+    EXPECT_TRUE(std::isnan(fit.beta[1]));
+    EXPECT_TRUE(fit.constant[1]);
+    EXPECT_NEAR(fit.beta[0], c[0] * Sd(x, 3, 0) / sy, 1e-12);
+    EXPECT_NEAR(fit.beta[2], c[2] * Sd(x, 3, 2) / sy, 1e-12);
+  }
+  // a constant output: no standardised coefficient at all
+  {
+    std::vector<double> x;
+    for (int i = 0; i < n; ++i) x.push_back(Frac(i, 0.6180339887498949));
+    const SrcFit fit = StandardisedRegression(x, std::vector<double>(n, 3.0), 1);
+    EXPECT_TRUE(fit.constant_output);
+    EXPECT_TRUE(std::isnan(fit.beta[0]));
+  }
+}
+
+TEST(Correlation, StatsWritesNanSrcAndSaysWhy) {
+  // a sweep file whose x3 duplicates x1: /sensitivity/correlation/src is NaN for both, and
+  // the printed correlation table carries a note naming them
+  const std::string path = (fs::temp_directory_path() / "haulsim_stats_collinear.h5").string();
+  const int n = 200, P = 3;
+  std::vector<double> x;
+  for (int i = 0; i < n; ++i) {
+    const double x1 = Frac(i, 0.6180339887498949);
+    x.insert(x.end(), {x1, Frac(i, 0.4142135623730951), x1});
+  }
+  const std::vector<double> y = Combine(x, P, {1.0, 2.0, 1.0});
+  {
+    io::H5File f(path, io::H5File::Mode::kCreate);
+    f.WriteMatrix("/design/values", n, P, x, "1");
+    f.SetAttrStrings("/design/values", "names", {"x1", "x2", "x3"});
+    f.SetAttr("/design", "method", "monte_carlo");
+    f.WriteVectorInt("/runs/status", std::vector<std::int64_t>(n, 1), "1");
+    f.WriteVector("/results/y", y, "1");
+    f.SetAttrStrings("/results", "limits", {"y <= 100"});
+  }
+  testing::internal::CaptureStdout();
+  ASSERT_EQ(ComputeStatistics(path, "", true), 0);
+  const std::string printed = testing::internal::GetCapturedStdout();
+  const auto src = Read(path, "/sensitivity/correlation/src");
+  ASSERT_EQ(src.size(), 3u);
+  EXPECT_TRUE(std::isnan(src[0]));
+  EXPECT_NEAR(src[1], 2.0 * Sd(x, P, 1) / Sd(y, 1, 0), 1e-12);
+  EXPECT_TRUE(std::isnan(src[2]));
+  EXPECT_NE(printed.find("note: src of y is nan for x1, x3: collinear parameters (the standardised design has rank 2 of 3)"),
+            std::string::npos)
+      << printed;
+  fs::remove(path);
+}
+
 }  // namespace
 }  // namespace haulsim::sweep
