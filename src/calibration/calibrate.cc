@@ -28,9 +28,10 @@ std::string Num(double v, int precision = 6) {
 // central-difference derivatives (one-sided at a bound).
 class TripResiduals : public ceres::CostFunction {
  public:
+  // `loss` (may be null): the robust loss applied to each scaled residual
   TripResiduals(const std::vector<FitParameter>& params, const std::vector<TestModel>& tests, double step,
-                bool central)
-      : params_(params), tests_(tests), step_(step), central_(central) {
+                bool central, const ceres::LossFunction* loss)
+      : params_(params), tests_(tests), step_(step), central_(central), loss_(loss) {
     int n = 0;
     for (const TestModel& t : tests) n += static_cast<int>(t.residual_count());
     set_num_residuals(n);
@@ -57,7 +58,27 @@ class TripResiduals : public ceres::CostFunction {
     return true;
   }
 
+  // The robust loss acts on every residual, not on the block: with s = r^2 the
+  // residual handed to Ceres is sign(r) sqrt(rho(s)), so the sum of squares Ceres
+  // minimises is sum rho(r_k^2); its derivative is rho'(s) r / sqrt(rho(s)) dr/dx.
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    if (!loss_) return EvaluatePlain(parameters, residuals, jacobians);
+    const std::size_t P = params_.size(), n = static_cast<std::size_t>(num_residuals());
+    if (!EvaluatePlain(parameters, residuals, jacobians)) return false;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double r = residuals[k], s = r * r;
+      double rho[3];
+      loss_->Evaluate(s, rho);
+      const double rt = std::copysign(std::sqrt(std::max(rho[0], 0.0)), r);
+      const double d = rt != 0.0 ? rho[1] * r / rt : std::sqrt(std::max(rho[1], 0.0));
+      residuals[k] = rt;
+      if (jacobians && jacobians[0])
+        for (std::size_t p = 0; p < P; ++p) jacobians[0][k * P + p] *= d;
+    }
+    return true;
+  }
+
+  bool EvaluatePlain(double const* const* parameters, double* residuals, double** jacobians) const {
     const double* x = parameters[0];
     if (!Residuals(x, residuals)) return false;
     if (!jacobians || !jacobians[0]) return true;
@@ -91,6 +112,7 @@ class TripResiduals : public ceres::CostFunction {
   const std::vector<TestModel>& tests_;
   double step_;
   bool central_;
+  const ceres::LossFunction* loss_;
 };
 
 ceres::LossFunction* MakeLoss(const std::string& name, double scale) {
@@ -199,7 +221,8 @@ FitResult Calibrate(const io::CalibrationSpec& spec, const std::vector<FitParame
   FitResult R;
   R.params = params;
   const std::size_t P = params.size();
-  const TripResiduals residuals(params, fit, spec.diff_step, spec.derivatives == "central");
+  const std::unique_ptr<ceres::LossFunction> loss(MakeLoss(spec.loss, spec.loss_scale));
+  const TripResiduals residuals(params, fit, spec.diff_step, spec.derivatives == "central", loss.get());
   R.residuals = static_cast<std::size_t>(residuals.num_residuals());
   const ceres::Solver::Options options = SolverOptions(spec);
 
@@ -221,7 +244,7 @@ FitResult Calibrate(const io::CalibrationSpec& spec, const std::vector<FitParame
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     ceres::Problem problem(po);
-    problem.AddResidualBlock(const_cast<TripResiduals*>(&residuals), MakeLoss(spec.loss, spec.loss_scale), x.data());
+    problem.AddResidualBlock(const_cast<TripResiduals*>(&residuals), nullptr, x.data());
     for (std::size_t p = 0; p < P; ++p) {
       problem.SetParameterLowerBound(x.data(), static_cast<int>(p), 0.0);
       problem.SetParameterUpperBound(x.data(), static_cast<int>(p), 1.0);
@@ -269,7 +292,7 @@ FitResult Calibrate(const io::CalibrationSpec& spec, const std::vector<FitParame
   ceres::Problem::Options po;
   po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(po);
-  problem.AddResidualBlock(const_cast<TripResiduals*>(&residuals), MakeLoss(spec.loss, spec.loss_scale), x.data());
+  problem.AddResidualBlock(const_cast<TripResiduals*>(&residuals), nullptr, x.data());
   if (!constant.empty() && constant.size() < P)
     problem.SetManifold(x.data(), new ceres::SubsetManifold(static_cast<int>(P), constant));
   // chi-square and the Jacobian (unit coordinates, every parameter) at the best values
@@ -279,8 +302,7 @@ FitResult Calibrate(const io::CalibrationSpec& spec, const std::vector<FitParame
   {
     std::vector<double> xa = x;
     ceres::Problem plain_problem(po);
-    plain_problem.AddResidualBlock(const_cast<TripResiduals*>(&residuals), MakeLoss(spec.loss, spec.loss_scale),
-                                   xa.data());
+    plain_problem.AddResidualBlock(const_cast<TripResiduals*>(&residuals), nullptr, xa.data());
     plain_problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, &r, nullptr, &J);
   }
   std::vector<double> plain(R.residuals);

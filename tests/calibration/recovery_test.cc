@@ -213,6 +213,58 @@ TEST(Calibration, NoisyRigTestsCoverTheTruthInTheirIntervals) {
   EXPECT_LT(inside, total + 1);
 }
 
+TEST(Calibration, AValuePushedAgainstItsBoundIsFlagged) {
+  // the truth (f2 0.95) lies above the bound 0.9: the fit ends on the bound, which is
+  // flagged and given no standard error; the other value keeps its own
+  const TrainModel base = io::LoadScenario(kSrc + "/studies/brake_rig/full_service.toml").model;
+  io::CalibrationSpec spec = Spec("air_brake");
+  spec.starts = 1;
+  AddParameter(spec, "air_brake.f2_scale", 0.8, 0.5, 0.9);
+  AddParameter(spec, "air_brake.f3_scale", 1.0, 0.3, 3.0);
+  const std::vector<FitParameter> params = ResolveFitParameters(spec, base);
+  const TrainModel true_model = WithValues(base, params, {0.9, 1.3});
+  TrainModel truer = true_model;
+  truer.air_brake.curves.f2_scale = 0.95;  // beyond the fit's bound
+  std::vector<TestModel> fit;
+  const io::MeasuredTest fs = Synthesize(RigTest(false), truer, nullptr);
+  fit.emplace_back(base, fs, "histories", 1e-4);
+  const FitResult r = Calibrate(spec, params, fit, {});
+  EXPECT_EQ(r.at_bound[0], 1);
+  EXPECT_EQ(r.value[0], 0.9);
+  EXPECT_TRUE(std::isnan(r.std_error[0]));
+  EXPECT_EQ(r.at_bound[1], 0);
+  EXPECT_TRUE(std::isfinite(r.std_error[1]));
+  bool flagged = false;
+  for (const std::string& n : r.notes) flagged = flagged || n.find("upper bound") != std::string::npos;
+  EXPECT_TRUE(flagged);
+}
+
+TEST(Calibration, TheRobustLossActsOnEachResidual) {
+  // noise-free rig data with 30 gross outliers (+150 kPa on single samples): a robust
+  // loss on every residual ignores them, plain least squares is pulled away
+  const TrainModel base = io::LoadScenario(kSrc + "/studies/brake_rig/full_service.toml").model;
+  io::CalibrationSpec spec = Spec("air_brake");
+  spec.starts = 1;
+  AddParameter(spec, "air_brake.f2_scale", 1.0, 0.5, 1.5);
+  AddParameter(spec, "air_brake.f3_scale", 1.0, 0.3, 3.0);
+  const std::vector<FitParameter> params = ResolveFitParameters(spec, base);
+  const TrainModel true_model = WithValues(base, params, {0.95, 1.3});
+  io::MeasuredTest fs = Synthesize(RigTest(false), true_model, nullptr);
+  for (int k = 0; k < 30; ++k) fs.channels[static_cast<std::size_t>(k % 5)].values[static_cast<std::size_t>(600 + 71 * k)] += 150e3;
+  auto fit_with = [&](const std::string& loss) {
+    io::CalibrationSpec s = spec;
+    s.loss = loss;
+    std::vector<TestModel> fit;
+    fit.emplace_back(base, fs, "histories", 1e-4);
+    return Calibrate(s, params, fit, {});
+  };
+  const FitResult robust = fit_with("huber"), plain = fit_with("trivial");
+  EXPECT_NEAR(robust.value[0], 0.95, 0.95 * 1e-3);
+  EXPECT_NEAR(robust.value[1], 1.3, 1.3 * 1e-3);
+  const double e_robust = std::abs(robust.value[0] - 0.95), e_plain = std::abs(plain.value[0] - 0.95);
+  EXPECT_GT(e_plain, 5.0 * e_robust) << "plain " << plain.value[0] << ", huber " << robust.value[0];
+}
+
 TEST(Calibration, BoundsAndStartsAreChecked) {
   const TrainModel base = io::LoadScenario(kSrc + "/studies/impact/impact_5kmh.toml").model;
   io::CalibrationSpec spec = Spec("draft_gear");

@@ -417,7 +417,7 @@ TEST_F(Measured, OtherMetadataMistakes) {
   toml = Replace(kImpactToml, "time_zero = \"neutral\"", "time_zero = \"first_contact\"");
   ExpectFails(Impact(toml), "imp.toml", LineWith(toml, "time_zero"), "impact.time_zero", "neutral");
   toml = Replace(kRigToml, "application = \"full_service\"", "application = \"emergency\"");
-  ExpectFails(Rig(toml), "rig.toml", LineWith(toml, "reduction_kPa"), "brake_rig.reduction_kPa", "full_service only");
+  ExpectFails(Rig(toml), "rig.toml", LineWith(toml, "reduction_kPa"), "brake_rig.reduction_kPa", "service applications only");
   toml = Replace(kImpactToml, "type = \"impact\"", "type = \"crash\"");
   ExpectFails(Impact(toml), "imp.toml", LineWith(toml, "type ="), "", "\"impact\", \"brake_rig\"");
   toml = Replace(kImpactToml, "[impact]", "[brake_rig]");
@@ -505,21 +505,24 @@ TEST(ShippedCampaigns, ImpactSynthetic) {
 TEST(ShippedCampaigns, BrakeRigSynthetic) {
   const std::vector<MeasuredTest> tests =
       ReadCampaign(std::string(HAULSIM_SOURCE_DIR) + "/data/measured/brake_rig_synthetic");
-  ASSERT_EQ(tests.size(), 2u);
+  ASSERT_EQ(tests.size(), 3u);
   EXPECT_EQ(tests[0].id, "rig_emergency");
   EXPECT_EQ(tests[1].id, "rig_full_service");
+  EXPECT_EQ(tests[2].id, "rig_service_100kPa");
+  EXPECT_EQ(tests[2].application, "service");
   for (const MeasuredTest& t : tests) {
     SCOPED_TRACE(t.id);
     const bool emergency = t.application == "emergency";
+    const bool partial = t.application == "service";
     EXPECT_EQ(t.type, TestType::kBrakeRig);
     EXPECT_EQ(t.cars, 120);
     EXPECT_DOUBLE_EQ(t.car_length_m, 12.0);
-    EXPECT_DOUBLE_EQ(t.reduction_Pa, emergency ? 0.0 : 170e3);
+    EXPECT_DOUBLE_EQ(t.reduction_Pa, emergency ? 0.0 : partial ? 100e3 : 170e3);
     EXPECT_DOUBLE_EQ(t.sample_rate_Hz, 50.0);
     EXPECT_EQ(t.time_s.size(), 3001u);
     EXPECT_NEAR(t.duration_s(), 60.0, 1e-9);
     ASSERT_EQ(t.channels.size(), 5u);
-    const double p_max = emergency ? 450e3 : 420e3;
+    const double p_max = emergency ? 450e3 : partial ? 255e3 : 420e3;
     double last_half = 0.0;
     for (int v : {0, 29, 59, 89, 119}) {
       const MeasuredChannel* p = t.Find(Quantity::kPressure, v);
