@@ -47,7 +47,7 @@ TestModel::TestModel(const TrainModel& base, const io::MeasuredTest& test, const
   const std::string where = test.meta_path + ": test " + test.id;
   for (std::size_t c = 0; c < test.channels.size(); ++c) {
     const io::MeasuredChannel& ch = test.channels[c];
-    const bool use = channels == "force" ? ch.quantity == io::Quantity::kCouplerForce : true;
+    const bool use = channels != "histories" ? ch.quantity == io::Quantity::kCouplerForce : true;
     if (!use) continue;
     if (test.type == io::TestType::kImpact && ch.quantity == io::Quantity::kPressure) continue;
     if (test.type == io::TestType::kBrakeRig && ch.quantity != io::Quantity::kPressure) continue;
@@ -66,6 +66,32 @@ TestModel::TestModel(const TrainModel& base, const io::MeasuredTest& test, const
   if (test.time_s.empty() || test.time_s.front() < 0.0)
     throw io::InputError(where + ": the time channel must start at or after 0 s (t = 0 is the start of the event)");
 
+  if (channels == "force_deflection") {
+    // Eq. (1) against the measured loop: the deflection as measured, its rate from
+    // central differences of the deflection smoothed over +-1 ms (noise would flip the
+    // loading/unloading branch otherwise)
+    const io::MeasuredChannel* d = test.Find(io::Quantity::kDeflection);
+    if (test.type != io::TestType::kImpact || !d)
+      throw io::InputError(where + ": residual = \"force_deflection\" needs an impact test with a deflection channel");
+    loop_ = true;
+    const std::size_t n = test.time_s.size();
+    const int w = std::max(1, static_cast<int>(std::lround(1e-3 * test.sample_rate_Hz)));
+    std::vector<double> smooth(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t a = k >= static_cast<std::size_t>(w) ? k - static_cast<std::size_t>(w) : 0;
+      const std::size_t b = std::min(n - 1, k + static_cast<std::size_t>(w));
+      double sum = 0.0;
+      for (std::size_t j = a; j <= b; ++j) sum += d->values[j];
+      smooth[k] = sum / static_cast<double>(b - a + 1);
+    }
+    loop_delta_ = d->values;
+    loop_rate_.assign(n, 0.0);
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t a = k > 0 ? k - 1 : 0, b = std::min(n - 1, k + 1);
+      if (b > a) loop_rate_[k] = (smooth[b] - smooth[a]) / (test.time_s[b] - test.time_s[a]);
+    }
+    return;
+  }
   if (test.type == io::TestType::kImpact) {
     if (model_.n_vehicles() != 2 || test.masses_kg.size() != 2)
       throw io::InputError(where + ": an impact test needs a base scenario of two wagons (it has " +
@@ -132,6 +158,11 @@ bool TestModel::Predict(const TrainModel& m, std::vector<double>& out, std::stri
   const io::MeasuredTest& test = *test_;
   const std::size_t n = test.time_s.size();
   out.assign(used_.size() * n, 0.0);
+  if (loop_) {
+    // the connection's own characteristic, Eq. (1), at the measured states
+    for (std::size_t k = 0; k < n; ++k) out[k] = EvaluateConnection(m.connections[0], loop_delta_[k], loop_rate_[k]).F_N;
+    return true;
+  }
   if (test.type == io::TestType::kImpact) {
     ImpactRecorder rec;
     const TripResult r = RunTrip(m, &rec);

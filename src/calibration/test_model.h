@@ -30,7 +30,8 @@ class TestModel {
  public:
   // `base`: the model the calibration starts from (base scenario with the fixed
   // values). `channels`: "histories" (every force, deflection, speed or pressure
-  // channel) or "force" (the coupler force only). Throws io::InputError when the test
+  // channel), "force" (the coupler force only) or "force_deflection" (the force from
+  // Eq. (1) at the measured deflection and deflection rate, no simulation). Throws io::InputError when the test
   // does not fit the model (wrong type, wagon count, a test shorter than the event).
   TestModel(const TrainModel& base, const io::MeasuredTest& test, const std::string& channels, double time_step_s);
   // time_step_s <= 0: the base scenario's adaptive integration
@@ -50,6 +51,9 @@ class TestModel {
   const io::MeasuredTest* test_;
   TrainModel model_;
   std::vector<UsedChannel> used_;
+  // force_deflection: the measured deflection and its smoothed rate, per sample
+  bool loop_ = false;
+  std::vector<double> loop_delta_, loop_rate_;
 };
 
 }  // namespace haulsim::calibration

@@ -72,7 +72,9 @@ CalibrationSpec LoadCalibration(const std::string& path) {
     for (const std::string& f : c.fit)
       if (v == f)
         top.Fail(top.Node("validate"), "validate", "names \"" + v + "\", which is also in fit (a held-out test must not be fitted)");
-  c.residual = top.Str("residual", "histories", {"histories", "force"});
+  c.residual = top.Str("residual", "histories", {"histories", "force", "force_deflection"});
+  if (c.model == "air_brake" && c.residual != "histories")
+    top.Fail(top.Node("residual"), "residual", "= \"" + c.residual + "\" applies to impact tests; model = \"air_brake\" uses \"histories\"");
   c.loss = top.Str("loss", "huber", {"trivial", "huber", "soft_l1", "cauchy"});
   c.loss_scale = top.Num("loss_scale", 3.0, 0, 1e6, "(noise standard deviations)", true);
   c.starts = top.Int("starts", 8, 1, 4096);

@@ -27,8 +27,10 @@ struct CalibrationSpec {
   std::vector<std::string> fit;     // test ids used for fitting
   std::vector<std::string> validate;  // test ids held out
   std::vector<FitParameterSpec> parameters;
-  // residual: "histories" (every measured channel against time) or "force" (impact:
-  // the coupler force only)
+  // residual: "histories" (every measured channel against time), "force" (impact: the
+  // coupler force only), or "force_deflection" (impact: the gear law of Eq. (1)
+  // evaluated at the measured deflection and its rate, against the measured force; no
+  // simulation, so timing errors do not count)
   std::string residual = "histories";
   std::string loss = "huber";       // trivial, huber, soft_l1, cauchy
   double loss_scale = 3.0;          // in noise standard deviations

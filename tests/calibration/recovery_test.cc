@@ -134,6 +134,31 @@ TEST(Calibration, DraftGearRecoveredFromNoiseFreeImpacts) {
   EXPECT_LT(r.chi2_reduced, 1e-2);  // noise-free: far below 1
 }
 
+TEST(Calibration, DraftGearRecoveredFromTheForceDeflectionLoops) {
+  // the same noise-free impacts fitted on force against deflection (Eq. (1) at the
+  // measured deflection and rate, no simulation): the rate comes from smoothed
+  // differences of the sampled deflection, so recovery is within 2 %, not to the
+  // last digit
+  const TrainModel base = io::LoadScenario(kSrc + "/studies/impact/impact_5kmh.toml").model;
+  io::CalibrationSpec spec = Spec("draft_gear");
+  spec.residual = "force_deflection";
+  AddParameter(spec, "draft_gears.MT2.buff.preload_kN", 200, 100, 400);
+  AddParameter(spec, "draft_gears.MT2.buff.spring_force_full_kN", 934, 600, 1500);
+  AddParameter(spec, "draft_gears.MT2.buff.wedge_angle_deg", 30, 26, 36);
+  AddParameter(spec, "draft_gears.MT2.slack_mm", 9.8, 4, 20);
+  const std::vector<FitParameter> params = ResolveFitParameters(spec, base);
+  const std::vector<double> truth = {250.0, 1100.0, 32.0, 12.0};
+  const TrainModel true_model = WithValues(base, params, truth);
+  const io::MeasuredTest t5 = Synthesize(ImpactTest(5), true_model, nullptr);
+  const io::MeasuredTest t7 = Synthesize(ImpactTest(7), true_model, nullptr);
+  std::vector<TestModel> fit;
+  fit.emplace_back(base, t5, "force_deflection", 1e-4);
+  fit.emplace_back(base, t7, "force_deflection", 1e-4);
+  ASSERT_EQ(fit[0].used().size(), 1u);  // the force only
+  const FitResult r = Calibrate(spec, params, fit, {});
+  for (std::size_t p = 0; p < truth.size(); ++p) EXPECT_NEAR(r.value[p], truth[p], 0.02 * truth[p]) << params[p].name;
+}
+
 TEST(Calibration, AParameterTheTestsDoNotExciteIsNamed) {
   // the impact excites the MT2 gear of the connection (both sides: the wagons rebound
   // into draft), but not the library's table gear, which no connection uses
