@@ -296,6 +296,14 @@ class Fit:
                 except ValueError:
                     vehicle = None
             channels[c] = Channel(c, t, m, p, r, unit, sigma, vehicle)
+        # channels the residual did not use are stored measured only (no fitted curve)
+        for c in sorted(meas_g.keys(), key=natural_key):
+            if c in channels:
+                continue
+            m_name = f"{base}/measured/{c}"
+            m = self._num(f, m_name, (n,))
+            unit = to_str(f[m_name].attrs.get("units", ""))
+            channels[c] = Channel(c, t, m, None, None, unit, None, None)
         # NRMSE as the report gives it (/tests/<id>/metrics), where present
         mc, mn = base + "/metrics/channel", base + "/metrics/nrmse"
         if mc in f and mn in f:
@@ -483,8 +491,10 @@ def suptitle_for(fit, what):
 def impact_speed_kmh(test):
     for name in ("v_rear",):
         ch = test.channels.get(name)
-        if ch is not None and ch.unit == "m/s" and ch.fitted.size:
-            return abs(float(ch.fitted[0])) * 3.6
+        if ch is not None and ch.unit == "m/s":
+            v = ch.fitted if ch.fitted is not None else ch.measured
+            if v.size:
+                return abs(float(np.median(v[:5]))) * 3.6
     return None
 
 
@@ -519,7 +529,9 @@ def plot_loops(fit, path, written):
         F, d = test.channels["force"], test.channels["deflection"]
         # buff (compression) positive: the opposite of haulsim's convention
         dm, Fm = -d.measured * 1e3, -F.measured * 1e-3
-        dp, Fp = -d.fitted * 1e3, -F.fitted * 1e-3
+        # a force-against-deflection fit evaluates the gear at the measured deflection
+        dp = -(d.fitted if d.fitted is not None else d.measured) * 1e3
+        Fp = -F.fitted * 1e-3
         ax.plot(dm, Fm, color="0.25", lw=0.7, alpha=0.8, label="measured", zorder=2)
         ax.plot(dp, Fp, color=ROLE_COLOR.get(test.role, "tab:blue"), lw=1.6,
                 label="fitted" if test.role == "fit" else "predicted (held out)", zorder=3)

@@ -147,6 +147,17 @@ void WriteFitFile(const std::string& path, const io::CalibrationSpec& spec, cons
         pf.push_back(m.peak_fitted);
         pe.push_back(m.peak_error);
       }
+      // the channels the residual did not use: measured only
+      for (std::size_t c = 0; c < test.channels.size(); ++c) {
+        bool used = false;
+        for (const UsedChannel& u : tm.used()) used = used || u.channel == c;
+        if (used) continue;
+        const io::MeasuredChannel& ch = test.channels[c];
+        f.WriteVector(g + "/measured/" + ch.name, ch.values, SiUnit(ch.quantity));
+        f.SetAttr(g + "/measured/" + ch.name, "quantity", io::QuantityName(ch.quantity));
+        f.SetAttr(g + "/measured/" + ch.name, "vehicle", static_cast<double>(ch.vehicle));
+        f.SetAttr(g + "/measured/" + ch.name, "note", "not used by the residual: no fitted curve");
+      }
       f.WriteStrings(g + "/metrics/channel", chn, "1");
       f.WriteVector(g + "/metrics/rmse", rmse, "SI unit of each channel");
       f.WriteVector(g + "/metrics/nrmse", nrmse, "1");

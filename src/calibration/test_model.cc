@@ -68,8 +68,8 @@ TestModel::TestModel(const TrainModel& base, const io::MeasuredTest& test, const
 
   if (channels == "force_deflection") {
     // Eq. (1) against the measured loop: the deflection as measured, its rate from
-    // central differences of the deflection smoothed over +-1 ms (noise would flip the
-    // loading/unloading branch otherwise)
+    // central differences over +-2 ms of the deflection smoothed over +-1 ms (noise
+    // would flip the loading/unloading branch otherwise)
     const io::MeasuredChannel* d = test.Find(io::Quantity::kDeflection);
     if (test.type != io::TestType::kImpact || !d)
       throw io::InputError(where + ": residual = \"force_deflection\" needs an impact test with a deflection channel");
@@ -87,7 +87,8 @@ TestModel::TestModel(const TrainModel& base, const io::MeasuredTest& test, const
     loop_delta_ = d->values;
     loop_rate_.assign(n, 0.0);
     for (std::size_t k = 0; k < n; ++k) {
-      const std::size_t a = k > 0 ? k - 1 : 0, b = std::min(n - 1, k + 1);
+      const std::size_t a = k >= 2 * static_cast<std::size_t>(w) ? k - 2 * static_cast<std::size_t>(w) : 0;
+      const std::size_t b = std::min(n - 1, k + 2 * static_cast<std::size_t>(w));
       if (b > a) loop_rate_[k] = (smooth[b] - smooth[a]) / (test.time_s[b] - test.time_s[a]);
     }
     return;
