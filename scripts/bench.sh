@@ -1,36 +1,26 @@
 #!/usr/bin/env bash
-# Whole-trip benchmark: runs the TDEAS case-study trip RUNS times (default 3) and
-# prints the median wall time and the simulated vehicle-steps per second.
-# Then the per-run model build cost of a sweep against the run (bench/build_cost).
-# Never part of the test suite. Usage: scripts/bench.sh [RUNS] [extra haulsim run args]
+# Benchmarks (never part of the test suite). Prints, measured side by side in one
+# invocation on this machine:
+#  1. the speed and accuracy table (scripts/bench_table.py): the case-study trip
+#     segment with the default solver and the fixed-step RK4 baseline at 1 ms, each
+#     against a converged reference; the whole trip; sweep throughput on 1 and 2
+#     threads; peak memory of 1,000- and 10,000-run scalar sweeps;
+#  2. the per-run model build cost of a sweep against the run (bench/build_cost);
+#  3. the Google Benchmark micro-benchmarks (bench/micro_bench), when built.
+# Usage: scripts/bench.sh [RUNS] [SEGMENT_S]   (defaults: 3 runs per median, 600 s)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-3}
-shift || true
+segment=${2:-600}
 [ -x build/haulsim ] || scripts/setup.sh
-out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
-times=()
-for i in $(seq 1 "$runs"); do
-  t0=$(date +%s%N)
-  build/haulsim run studies/tdeas_case/trip.toml -o "$out/trip.h5" -q "$@"
-  t1=$(date +%s%N)
-  ms=$(( (t1 - t0) / 1000000 ))
-  times+=("$(printf '%d.%03d' $((ms / 1000)) $((ms % 1000)))")
-  echo "run $i: ${times[-1]} s" >&2
-done
-/usr/bin/python3 - "$out/trip.h5" "${times[@]}" <<'PY'
-import sys, statistics, h5py
-f = h5py.File(sys.argv[1], "r")
-walls = [float(t) for t in sys.argv[2:]]
-steps = int(f["summary/steps"][()])
-n = f["train/mass"].shape[0]
-med = statistics.median(walls)
-print(f"whole trip: {f['summary/trip_time'][()]:.0f} s simulated, {steps} steps x {n} vehicles")
-print(f"wall time: median {med:.2f} s over {len(walls)} runs (min {min(walls):.2f}, max {max(walls):.2f})")
-print(f"vehicle-steps per second: {steps * n / med:.3e}")
-print(f"faster than real time by: {f['summary/trip_time'][()] / med:.0f}x")
-PY
+cmake --build build -j "$(nproc)" > /dev/null
+/usr/bin/python3 scripts/bench_table.py build --runs "$runs" --segment "$segment"
 echo
 echo "per-run model build cost of a sweep (bench/build_cost, two-wagon impacts):"
 build/bench/build_cost
+if [ -x build/bench/micro_bench ]; then
+  echo
+  echo "micro-benchmarks (bench/micro_bench, medians of 5 repetitions):"
+  build/bench/micro_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true 2>/dev/null |
+    grep -E "_median|^Benchmark|^-" || true
+fi

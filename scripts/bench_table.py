@@ -1,0 +1,184 @@
+#!/usr/bin/python3
+"""Speed and accuracy table of haulsim, measured side by side in one invocation.
+
+Run by scripts/bench.sh. Every speed figure is a median of several runs on this
+machine and is given beside its accuracy against a converged reference, and as a
+ratio to the fixed-step RK4 baseline at 1 ms (solver.scheme = "rk4"), the common
+practice of LTD codes. Rows:
+
+  - the case-study trip (studies/tdeas_case/trip.toml) over a segment of SEGMENT_S
+    simulated seconds, with the recorded controls of the default run replayed, so
+    the solvers differ only in their integration: the default solver, RK4 at 1 ms,
+    and the reference (rosenbrock2 at tolerance 1e-7, cached in build/bench_cache);
+  - the whole trip with the default solver (wall time);
+  - sweep throughput with 1 and 2 threads, and the parallel efficiency;
+  - peak resident memory of a 1,000-run and a 10,000-run scalar sweep.
+
+Usage: bench_table.py BUILD_DIR [--runs N] [--segment S] [--quick]
+"""
+import argparse
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import h5py
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+TRIP = os.path.join(ROOT, "studies", "tdeas_case", "trip.toml")
+
+
+def run(cmd, **kw):
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+    wall = time.perf_counter() - t0
+    if p.returncode not in (0,):
+        sys.exit(f"bench: {' '.join(cmd)} exited {p.returncode}:\n{p.stderr[-2000:]}")
+    return wall, p
+
+
+def peak_rss_kib(cmd):
+    """Peak resident memory (KiB) of one child process (its own getrusage)."""
+    code = ("import resource, subprocess, sys\n"
+            "p = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)\n"
+            "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, p.returncode)\n")
+    out = subprocess.run([sys.executable, "-c", code] + cmd, stdout=subprocess.PIPE, text=True).stdout.split()
+    if out[1] != "0":
+        sys.exit(f"bench: {' '.join(cmd)} exited {out[1]}")
+    return int(out[0])
+
+
+class Trip:
+    def __init__(self, path):
+        f = h5py.File(path, "r")
+        s, e = f["summary"], f["energy"]
+        self.steps = int(s["steps"][()])
+        self.time = float(s["trip_time"][()])
+        self.n = f["train/mass"].shape[0]
+        self.draft = float(s["max_draft_force"][()])
+        self.buff = float(s["max_buff_force"][()])
+        self.env_max = f["envelopes/connection_max_force"][:]
+        self.env_min = f["envelopes/connection_min_force"][:]
+        self.energy = {k: float(e[k][()]) for k in ("traction", "dynamic_brake", "propulsion_resistance",
+                                                   "curving_resistance", "air_brake", "gravitational", "kinetic",
+                                                   "draft_gear")}
+
+    def errors(self, ref):
+        """(peak draft, peak buff, worst connection envelope, worst energy term), relative."""
+        d = abs(self.draft - ref.draft) / ref.draft
+        b = abs(self.buff - ref.buff) / ref.buff
+        scale = np.maximum(np.maximum(np.abs(ref.env_max), np.abs(ref.env_min)), 1.0)
+        env = float(np.max(np.maximum(np.abs(self.env_max - ref.env_max), np.abs(self.env_min - ref.env_min)) / scale))
+        big = max(abs(v) for v in ref.energy.values())
+        en = max(abs(self.energy[k] - ref.energy[k]) / max(abs(ref.energy[k]), 1e-3 * big) for k in ref.energy)
+        return d, b, env, en
+
+
+def pct(x):
+    return f"{100.0 * x:.3f} %"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("build")
+    ap.add_argument("--runs", type=int, default=3, help="repeats for each median (default 3)")
+    ap.add_argument("--segment", type=float, default=600.0, help="simulated seconds of the trip segment (default 600)")
+    ap.add_argument("--quick", action="store_true", help="skip the whole trip and the 10,000-run memory sweep")
+    a = ap.parse_args()
+    hs = os.path.join(a.build, "haulsim")
+    cache = os.path.join(a.build, "bench_cache")
+    os.makedirs(cache, exist_ok=True)
+    tmp = tempfile.mkdtemp(prefix="haulsim_bench.")
+    seg = f"solver.max_time_s={a.segment:g}"
+    rows = []
+
+    # the controls of the default run, replayed by every solver
+    controls = os.path.join(tmp, "controls.csv")
+    run([hs, "run", TRIP, "-o", os.path.join(tmp, "rec.h5"), "-q", "--set", seg, "--record-controls", controls])
+    replay = ["--set", "driving.mode=schedule", "--set", f'driving.schedule_file="{controls}"', "--set", seg]
+
+    # reference: tolerance 1e-7 (cached by segment length and binary time)
+    stamp = int(os.path.getmtime(hs))
+    ref_path = os.path.join(cache, f"reference_{a.segment:g}s_{stamp}.h5")
+    if not os.path.exists(ref_path):
+        print(f"bench: computing the converged reference for {a.segment:g} s (tolerance 1e-7, once)...", file=sys.stderr)
+        run([hs, "run", TRIP, "-o", ref_path, "-q"] + replay +
+            ["--set", "solver.tolerance_mps=1e-7", "--set", "solver.relative_tolerance=1e-7"])
+    ref = Trip(ref_path)
+
+    def timed(label, extra, runs):
+        walls = []
+        out = os.path.join(tmp, "t.h5")
+        for _ in range(runs):
+            w, _p = run([hs, "run", TRIP, "-o", out, "-q"] + replay + extra)
+            walls.append(w)
+        return label, statistics.median(walls), Trip(out)
+
+    cases = [timed("default (rosenbrock2, 1e-4 m/s)", [], a.runs),
+             timed("RK4, fixed 1 ms (baseline)", ["--set", "solver.scheme=rk4", "--set", "solver.adaptive=false",
+                                                  "--set", "solver.step_s=0.001", "--set", "solver.min_step_s=1e-6"], 1)]
+    base_wall = cases[1][1]
+    print(f"\nhaulsim speed and accuracy ({os.cpu_count()} cores; medians of {a.runs} runs where repeated; "
+          f"case-study trip, first {a.segment:g} s, recorded controls replayed)\n")
+    hdr = (f"{'solver':34s} {'wall s':>8s} {'sim s/wall s':>12s} {'vs RK4':>8s} {'steps':>9s} {'veh-steps/s':>12s} "
+           f"{'peak draft':>11s} {'peak buff':>11s} {'worst env.':>11s} {'energy':>10s}")
+    print(hdr)
+    print("-" * len(hdr))
+    for label, wall, t in cases:
+        d, b, env, en = t.errors(ref)
+        print(f"{label:34s} {wall:8.2f} {t.time / wall:12.0f} {base_wall / wall:7.1f}x {t.steps:9d} "
+              f"{t.steps * t.n / wall:12.3e} {pct(d):>11s} {pct(b):>11s} {pct(env):>11s} {pct(en):>10s}")
+    print(f"{'reference (rosenbrock2, 1e-7)':34s} {'':8s} {'':12s} {'':8s} {ref.steps:9d}")
+    print("  errors against the reference: peak draft and buff force, the worst connection's force envelope"
+          " (relative to that connection's peak), the worst energy term")
+
+    if not a.quick:
+        walls = []
+        for _ in range(a.runs):
+            w, _p = run([hs, "run", TRIP, "-o", os.path.join(tmp, "whole.h5"), "-q"])
+            walls.append(w)
+        whole = Trip(os.path.join(tmp, "whole.h5"))
+        print(f"\nwhole case-study trip, default solver: median {statistics.median(walls):.2f} s wall "
+              f"for {whole.time:.0f} s simulated ({whole.steps} steps, {whole.time / statistics.median(walls):.0f}x real time)")
+
+    # sweep throughput with 1 and 2 threads
+    study = os.path.join(tmp, "threads.toml")
+    with open(study, "w") as f:
+        f.write(f'scenario = "{os.path.join(ROOT, "studies", "emergency_stop", "dp.toml")}"\n'
+                'set = ["solver.max_time_s=60", "solver.output_interval_s=5"]\nseed = 1\ndesign = "lhs"\nsamples = 16\n'
+                'outputs = ["max_buff_force", "max_draft_force"]\n'
+                '[[parameter]]\npath = "draft_gears.MT2.slack_mm"\nmin = 5.0\nmax = 25.0\n')
+    rate = {}
+    for th in (1, 2):
+        walls = []
+        for _ in range(a.runs):
+            w, _p = run([hs, "sweep", study, "-o", os.path.join(tmp, f"th{th}.h5"), "-q", "--overwrite", "--threads", str(th)])
+            walls.append(w)
+        rate[th] = 16 / statistics.median(walls)
+    print(f"\nsweep of 16 DP emergency stops: {rate[1]:.2f} runs/s on 1 thread, {rate[2]:.2f} runs/s on 2 threads, "
+          f"parallel efficiency {100 * rate[2] / (2 * rate[1]):.0f} %")
+
+    # peak memory of scalar sweeps
+    mem = {}
+    for n in ((1000,) if a.quick else (1000, 10000)):
+        s = os.path.join(tmp, f"mem{n}.toml")
+        with open(s, "w") as f:
+            f.write(f'scenario = "{os.path.join(ROOT, "studies", "impact", "impact_5kmh.toml")}"\n'
+                    'set = ["solver.max_time_s=0.3", "solver.output_interval_s=0.1"]\nseed = 1\n'
+                    f'design = "monte_carlo"\nsamples = {n}\noutputs = ["max_buff_force", "max_abs_acceleration"]\n'
+                    '[[parameter]]\npath = "draft_gears.MT2.slack_mm"\nmin = 5.0\nmax = 25.0\n')
+        mem[n] = peak_rss_kib([hs, "sweep", s, "-o", os.path.join(tmp, f"mem{n}.h5"), "-q", "--threads", "2"])
+    line = ", ".join(f"{n} runs {mem[n] / 1024:.1f} MiB" for n in mem)
+    if 10000 in mem:
+        line += f"; ratio {mem[10000] / mem[1000]:.2f}"
+    print(f"\npeak resident memory of a scalar sweep (two-wagon impacts): {line}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
