@@ -14,3 +14,11 @@ add_executable(calibration_derivatives calibration_derivatives.cc)
 target_link_libraries(calibration_derivatives PRIVATE haulsim::calibration)
 target_compile_definitions(calibration_derivatives PRIVATE HAULSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 haulsim_warnings(calibration_derivatives)
+
+# Google Benchmark micro-benchmarks: connection evaluation, right-hand side and step
+# of the 112-vehicle case-study train, per-run model build (Debian libbenchmark-dev).
+find_package(benchmark REQUIRED)
+add_executable(micro_bench micro_bench.cc)
+target_link_libraries(micro_bench PRIVATE haulsim::sweep benchmark::benchmark)
+target_compile_definitions(micro_bench PRIVATE HAULSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+haulsim_warnings(micro_bench)
