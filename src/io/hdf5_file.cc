@@ -210,7 +210,7 @@ void WriteDataset(hid_t file, const std::string& file_path, const std::string& p
       H5Dcreate2(file, path.c_str(), file_type, space.get(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT));
   if (!dset.ok()) Fail(file_path, path, "cannot create dataset");
   const bool empty = rank == 1 && count == 0;
-  if (!empty && H5Dwrite(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
+  if (!empty && data && H5Dwrite(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
     Fail(file_path, path, "cannot write dataset");
   if (!WriteStringAttr(dset.get(), "units", units)) Fail(file_path, path, "cannot write attribute 'units'");
 }
@@ -356,6 +356,40 @@ void H5File::WriteFixedStrings(const std::string& path, const std::vector<std::s
   std::vector<char> buf(v.size() * width, '\0');
   for (std::size_t i = 0; i < v.size(); ++i) v[i].copy(&buf[i * width], std::min(width, v[i].size()));
   WriteDataset(id_, path_, path, type.get(), type.get(), 1, v.size(), buf.data(), units);
+}
+
+void H5File::CreateFixedStrings(const std::string& path, std::size_t n, std::size_t width, const std::string& units) {
+  Handle type = FixedStringType(width);
+  WriteDataset(id_, path_, path, type.get(), type.get(), 1, n, nullptr, units);
+}
+
+std::vector<std::string> H5File::ReadStringsAt(const std::string& path, const std::vector<std::uint64_t>& indices) const {
+  Handle dset = Dataset(H5Dopen2(id_, path.c_str(), H5P_DEFAULT));
+  if (!dset.ok()) Fail(path_, path, "cannot open dataset");
+  Handle space = Space(H5Dget_space(dset.get()));
+  const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  std::vector<std::string> out(static_cast<std::size_t>(std::max<hssize_t>(n, 0)));
+  Handle ftype = Type(H5Dget_type(dset.get()));
+  if (H5Tis_variable_str(ftype.get()) > 0) {  // variable-length strings: read whole
+    std::vector<std::string> all = ReadStrings(path);
+    for (std::uint64_t i : indices)
+      if (i < all.size()) out[i] = all[i];
+    return out;
+  }
+  const std::size_t width = H5Tget_size(ftype.get());
+  Handle mem = FixedStringType(width);
+  std::vector<char> buf(width + 1, '\0');
+  for (std::uint64_t i : indices) {
+    if (static_cast<hssize_t>(i) >= n) Fail(path_, path, "index " + std::to_string(i) + " is beyond the dataset");
+    const hsize_t start = i, one = 1;
+    Handle fs = Space(H5Dget_space(dset.get()));
+    Handle ms = Space(H5Screate_simple(1, &one, nullptr));
+    if (H5Sselect_hyperslab(fs.get(), H5S_SELECT_SET, &start, nullptr, &one, nullptr) < 0 ||
+        H5Dread(dset.get(), mem.get(), ms.get(), fs.get(), H5P_DEFAULT, buf.data()) < 0)
+      Fail(path_, path, "cannot read string " + std::to_string(i));
+    out[i].assign(buf.data(), strnlen(buf.data(), width));
+  }
+  return out;
 }
 
 void H5File::WriteElementFixedString(const std::string& path, std::uint64_t index, const std::string& value) {

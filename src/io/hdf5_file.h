@@ -47,6 +47,12 @@ class H5File {
                          const std::string& units);
   void WriteElementFixedString(const std::string& path, std::uint64_t index, const std::string& value);
   std::vector<std::string> ReadStrings(const std::string& path) const;
+  // Creates a fixed-width string dataset of n empty strings without building it in
+  // memory (unwritten elements read as the fill value, the empty string).
+  void CreateFixedStrings(const std::string& path, std::size_t n, std::size_t width, const std::string& units);
+  // The strings at the given indices only (a string vector of the dataset's length,
+  // empty elsewhere), so a large dataset is never held whole.
+  std::vector<std::string> ReadStringsAt(const std::string& path, const std::vector<std::uint64_t>& indices) const;
   // Attributes on an object (group or dataset, "/" for the root).
   void SetAttr(const std::string& object, const std::string& name, const std::string& value);
   void SetAttr(const std::string& object, const std::string& name, double value);

@@ -95,8 +95,12 @@ RunTally TallyRuns(const std::vector<double>& status, const std::vector<std::str
 RunTally TallyRunsOfFile(const std::string& path, std::size_t shown) {
   const io::H5File f(path, io::H5File::Mode::kRead);
   const std::vector<double> status = f.ReadVector("/runs/status");
+  // only the failed runs' messages are read: the dataset is 512 bytes a run
+  std::vector<std::uint64_t> failed;
+  for (std::size_t i = 0; i < status.size(); ++i)
+    if (status[i] < 0) failed.push_back(i);
   const std::vector<std::string> messages =
-      f.Exists("/runs/message") ? f.ReadStrings("/runs/message") : std::vector<std::string>{};
+      f.Exists("/runs/message") ? f.ReadStringsAt("/runs/message", failed) : std::vector<std::string>{};
   return TallyRuns(status, messages, shown);
 }
 

@@ -145,7 +145,7 @@ void WriteSkeleton(const RunPlan& plan, const std::string& path, const std::stri
     f.WriteVectorInt("/runs/status", std::vector<std::int64_t>(N, 0), "1");
     f.SetAttr("/runs/status", "meaning", "0 pending, 1 done, -1 failed");
     // fixed width: no string heap, so a kill mid-write cannot damage committed messages
-    f.WriteFixedStrings("/runs/message", std::vector<std::string>(N), kMessageWidth, "1");
+    f.CreateFixedStrings("/runs/message", N, kMessageWidth, "1");
     for (const std::string& o : plan.study.outputs) {
       const io::OutputSpec* spec = io::FindSweepOutput(o);  // the study reader checked the names
       if (!spec) throw io::InputError("\"" + o + "\" is not a sweep output (allowed: " + io::SweepOutputNames() + ")");
@@ -524,7 +524,10 @@ int MergeSweeps(const std::string& output, const std::vector<std::string>& parts
                              " has " + hash + "); parts must come from the same study text, --set and seed");
       const std::vector<double> status = f.ReadVector("/runs/status");
       if (status.size() != N) throw io::InputError(parts[p] + " has " + std::to_string(status.size()) + " runs, not " + std::to_string(N));
-      const std::vector<std::string> msg = f.ReadStrings("/runs/message");
+      std::vector<std::uint64_t> failed;  // only failed runs carry a message
+      for (std::size_t i = 0; i < N; ++i)
+        if (status[i] < 0) failed.push_back(i);
+      const std::vector<std::string> msg = f.ReadStringsAt("/runs/message", failed);
       std::vector<std::vector<double>> res;
       for (const std::string& o : plan.study.outputs) res.push_back(f.ReadVector("/results/" + o));
       for (std::size_t i = 0; i < N; ++i) {

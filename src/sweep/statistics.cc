@@ -333,8 +333,12 @@ int ComputeStatistics(const std::string& path, const std::string& csv_dir, bool 
   const std::string method = f.ReadAttrString("/design", "method");
   const std::vector<double> status = f.ReadVector("/runs/status");
   // the reasons of failed runs (files written by other tools may have none)
-  const std::vector<std::string> messages =
-      print && f.Exists("/runs/message") ? f.ReadStrings("/runs/message") : std::vector<std::string>{};
+  std::vector<std::uint64_t> failed_runs;
+  for (std::size_t i = 0; i < status.size(); ++i)
+    if (status[i] < 0) failed_runs.push_back(i);
+  const std::vector<std::string> messages = print && f.Exists("/runs/message")
+                                                ? f.ReadStringsAt("/runs/message", failed_runs)
+                                                : std::vector<std::string>{};
   std::vector<std::string> outputs;
   for (const std::string& o : f.List("/results")) outputs.push_back(o);
   const std::vector<std::string> limits = f.ReadAttrStrings("/results", "limits");
