@@ -296,14 +296,12 @@ FitResult Calibrate(const io::CalibrationSpec& spec, const std::vector<FitParame
   if (!constant.empty() && constant.size() < P)
     problem.SetManifold(x.data(), new ceres::SubsetManifold(static_cast<int>(P), constant));
   // chi-square and the Jacobian (unit coordinates, every parameter) at the best values
-  std::vector<double> r;
   ceres::CRSMatrix J;
-  double cost = 0.0;
   {
     std::vector<double> xa = x;
     ceres::Problem plain_problem(po);
     plain_problem.AddResidualBlock(const_cast<TripResiduals*>(&residuals), nullptr, xa.data());
-    plain_problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, &r, nullptr, &J);
+    plain_problem.Evaluate(ceres::Problem::EvaluateOptions(), nullptr, nullptr, nullptr, &J);
   }
   std::vector<double> plain(R.residuals);
   residuals.Residuals(x.data(), plain.data());
@@ -393,10 +391,7 @@ FitResult Calibrate(const io::CalibrationSpec& spec, const std::vector<FitParame
       cm.test = t.test().id;
       cm.channel = ch.name;
       cm.held_out = held;
-      cm.unit = ch.quantity == io::Quantity::kCouplerForce ? "N"
-                : ch.quantity == io::Quantity::kDeflection  ? "m"
-                : ch.quantity == io::Quantity::kSpeed       ? "m/s"
-                                                            : "Pa";
+      cm.unit = io::SiUnit(ch.quantity);
       double se = 0.0, lo = INFINITY, hi = -INFINITY, pm = 0.0, pf = 0.0;
       for (std::size_t k = 0; k < n; ++k) {
         const double d = pred[u * n + k] - ch.values[k];

@@ -14,16 +14,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* SiUnit(io::Quantity q) {
-  switch (q) {
-    case io::Quantity::kCouplerForce: return "N";
-    case io::Quantity::kDeflection: return "m";
-    case io::Quantity::kSpeed: return "m/s";
-    case io::Quantity::kPressure: return "Pa";
-  }
-  return "1";
-}
-
 std::string Join(const std::vector<std::string>& v, const char* sep) {
   std::string s;
   for (const std::string& e : v) s += (s.empty() ? "" : sep) + e;
@@ -132,10 +122,10 @@ void WriteFitFile(const std::string& path, const io::CalibrationSpec& spec, cons
                                          r.predictions[t].begin() + static_cast<std::ptrdiff_t>((u + 1) * n));
         std::vector<double> res(n);
         for (std::size_t k = 0; k < n; ++k) res[k] = (fitted[k] - ch.values[k]) / tm.used()[u].sigma;
-        f.WriteVector(g + "/measured/" + ch.name, ch.values, SiUnit(ch.quantity));
+        f.WriteVector(g + "/measured/" + ch.name, ch.values, io::SiUnit(ch.quantity));
         f.SetAttr(g + "/measured/" + ch.name, "quantity", io::QuantityName(ch.quantity));
         f.SetAttr(g + "/measured/" + ch.name, "vehicle", static_cast<double>(ch.vehicle));
-        f.WriteVector(g + "/fitted/" + ch.name, fitted, SiUnit(ch.quantity));
+        f.WriteVector(g + "/fitted/" + ch.name, fitted, io::SiUnit(ch.quantity));
         f.WriteVector(g + "/residual/" + ch.name, res, "1");
         f.SetAttr(g + "/residual/" + ch.name, "meaning", "(fitted - measured) / sigma");
         f.SetAttr(g + "/residual/" + ch.name, "sigma", tm.used()[u].sigma);
@@ -153,7 +143,7 @@ void WriteFitFile(const std::string& path, const io::CalibrationSpec& spec, cons
         for (const UsedChannel& u : tm.used()) used = used || u.channel == c;
         if (used) continue;
         const io::MeasuredChannel& ch = test.channels[c];
-        f.WriteVector(g + "/measured/" + ch.name, ch.values, SiUnit(ch.quantity));
+        f.WriteVector(g + "/measured/" + ch.name, ch.values, io::SiUnit(ch.quantity));
         f.SetAttr(g + "/measured/" + ch.name, "quantity", io::QuantityName(ch.quantity));
         f.SetAttr(g + "/measured/" + ch.name, "vehicle", static_cast<double>(ch.vehicle));
         f.SetAttr(g + "/measured/" + ch.name, "note", "not used by the residual: no fitted curve");

@@ -32,6 +32,18 @@ double Interp(const std::vector<double>& x, const std::vector<double>& y, double
   return y[hint] + w * (y[hint + 1] - y[hint]);
 }
 
+// The rig's cylinders after the test's command at t = 0, Eqs. (2)-(6).
+AirBrakeState RigBrakeState(const TrainModel& m, const io::MeasuredTest& test) {
+  AirBrakeState st;
+  st.cylinders.assign(m.n_vehicles(), CylinderState{});
+  st.independent.assign(m.n_vehicles(), BrakePhase{});
+  BrakeCommand cmd;
+  if (test.application == "emergency") cmd.emergency = true;
+  else cmd.reduction_Pa = test.reduction_Pa;
+  ApplyBrakeCommand(m.air_brake, m.brake_position_m, cmd, 0.0, st);
+  return st;
+}
+
 std::string Num(double v) {
   std::ostringstream os;
   os.precision(6);
@@ -136,13 +148,7 @@ TestModel::TestModel(const TrainModel& base, const io::MeasuredTest& test, const
     }
     // the record must cover the rise of every instrumented car (its delay and about
     // three time constants of Eq. (6))
-    AirBrakeState st;
-    st.cylinders.assign(model_.n_vehicles(), CylinderState{});
-    st.independent.assign(model_.n_vehicles(), BrakePhase{});
-    BrakeCommand cmd;
-    if (test.application == "emergency") cmd.emergency = true;
-    else cmd.reduction_Pa = test.reduction_Pa;
-    ApplyBrakeCommand(model_.air_brake, model_.brake_position_m, cmd, 0.0, st);
+    const AirBrakeState st = RigBrakeState(model_, test);
     for (const UsedChannel& u : used_) {
       const CylinderState& cyl = st.cylinders[static_cast<std::size_t>(test.channels[u.channel].vehicle)];
       const double needed = cyl.delay_s + (cyl.beta > 0.0 ? 3.0 / cyl.beta : 0.0);
@@ -183,13 +189,7 @@ bool TestModel::Predict(const TrainModel& m, std::vector<double>& out, std::stri
     return true;
   }
   // brake rig: Eqs. (2)-(6) for the standing train
-  AirBrakeState st;
-  st.cylinders.assign(m.n_vehicles(), CylinderState{});
-  st.independent.assign(m.n_vehicles(), BrakePhase{});
-  BrakeCommand cmd;
-  if (test.application == "emergency") cmd.emergency = true;
-  else cmd.reduction_Pa = test.reduction_Pa;
-  ApplyBrakeCommand(m.air_brake, m.brake_position_m, cmd, 0.0, st);
+  const AirBrakeState st = RigBrakeState(m, test);
   for (std::size_t u = 0; u < used_.size(); ++u) {
     const CylinderState& cyl = st.cylinders[static_cast<std::size_t>(test.channels[used_[u].channel].vehicle)];
     for (std::size_t k = 0; k < n; ++k) out[u * n + k] = CylinderPressure(m.air_brake.curves, cyl, test.time_s[k]);

@@ -229,6 +229,16 @@ const char* QuantityName(Quantity q) {
   return "?";
 }
 
+const char* SiUnit(Quantity q) {
+  switch (q) {
+    case Quantity::kCouplerForce: return "N";
+    case Quantity::kDeflection: return "m";
+    case Quantity::kSpeed: return "m/s";
+    case Quantity::kPressure: return "Pa";
+  }
+  return "1";
+}
+
 const MeasuredChannel* MeasuredTest::Find(Quantity q, int vehicle) const {
   for (const MeasuredChannel& c : channels)
     if (c.quantity == q && (vehicle < 0 || c.vehicle == vehicle)) return &c;

@@ -67,5 +67,7 @@ MeasuredTest ReadMeasuredTest(const std::string& meta_path);
 std::vector<MeasuredTest> ReadCampaign(const std::string& dir);
 
 const char* QuantityName(Quantity q);
+// The SI unit a channel's values are held in ("N", "m", "m/s", "Pa").
+const char* SiUnit(Quantity q);
 
 }  // namespace haulsim::io
