@@ -1,5 +1,6 @@
 #include "engine/draft_gear.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -89,6 +90,34 @@ double StoredEnergy(const DraftGearParams& p, double delta_m) {
   double E = ramp + s.preload_N * (uu - e) + span * (T - e) * std::pow(r, n + 1.0) / (n + 1.0);
   if (u > T) E += s.spring_force_full_N * (u - T) + solid;
   return E;
+}
+
+int GearRegion(const DraftGearParams& p, double delta_m) {
+  const GearSide& s = SideOf(p, delta_m);
+  const int sign = delta_m >= 0.0 ? 1 : -1;
+  const double u = std::abs(delta_m) - s.slack_m;
+  if (u <= 0.0) return 0;
+  if (p.model == DraftGearModel::kLookupTable)
+    return sign * (u > std::min(s.loading_table.x().back(), s.unloading_table.x().back()) ? 3 : 2);
+  if (u < s.engagement_m) return sign;
+  return sign * (u < s.travel_m ? 2 : 3);
+}
+
+double StiffnessBound(const DraftGearParams& p, double delta_m) {
+  const GearSide& s = SideOf(p, delta_m);
+  const double d = std::abs(delta_m);
+  if (d <= s.slack_m) return 0.0;
+  if (p.model == DraftGearModel::kLookupTable) {
+    double dL = 0.0, dU = 0.0;
+    TableForce(s.loading_table, s.limiting_stiffness_N_per_m, d - s.slack_m, &dL);
+    TableForce(s.unloading_table, s.limiting_stiffness_N_per_m, d - s.slack_m, &dU);
+    return std::max(dL, dU);
+  }
+  double dFs = 0.0, dFsolid = 0.0;
+  SpringForce(s, d, &dFs);
+  SolidForce(s, d, &dFsolid);
+  const double mu_max = std::max(s.mu_static, s.mu_kinetic);
+  return dFs * s.tan_wedge_angle / (s.tan_wedge_angle - mu_max) + dFsolid;
 }
 
 double FrictionCoefficient(const GearSide& s, double speed_mps, double* slope) {

@@ -88,6 +88,16 @@ double FrictionCoefficient(const GearSide& s, double speed_mps, double* slope = 
 // q = d|delta|/dt (the loading velocity) and the smoothing approach; dw/dq in *slope.
 double BranchWeight(Smoothing smoothing, double v0, double q_mps, double* slope = nullptr);
 
+// Region of the characteristic that deflection delta lies in, signed by the side
+// (+ draft, - buff): 0 inside the slack, 1 on the preload ramp, 2 on the spring (or
+// the table), 3 solid. The force is smooth within a region; at the boundaries its
+// slope jumps.
+int GearRegion(const DraftGearParams& p, double delta_m);
+// Largest slope dF/d(delta) of the connection at deflection delta over every branch
+// (loading to unloading): for the wedge-spring model the spring slope times the
+// loading factor tan(theta) / (tan(theta) - mu_max), plus the solid stiffness.
+double StiffnessBound(const DraftGearParams& p, double delta_m);
+
 // Eq. (1) of [Wu2014] (or the table model): force of a connection at deflection
 // delta and deflection rate delta_dot, with partial derivatives.
 ConnectionForce EvaluateConnection(const DraftGearParams& p, double delta_m, double delta_dot_mps);

@@ -103,20 +103,37 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   for (std::size_t i = 0; i < n; ++i) ws.k2x[i] = ws.v1[i] - 2.0 * ws.k1x[i];  // rx of stage 2
   ChainRhs(m, ws, ws.k2x.data(), ws.k1v.data(), gh);
   SolveChain(m, s, ws, ws.k2v.data());
-  // local error estimate against the embedded first-order solution y_n + h k1:
-  // e = h (k1 + k2) / 2, measured on velocities and on connection deflections
+  // Local error estimate against the embedded first-order solution y_n + h k1:
+  // e = h (k1 + k2) / 2. It is held within tolerance on every velocity and, in the
+  // units users read, on every connection force: the force error is the deflection
+  // and rate errors of the connection times its stiffness and damping (the
+  // Jacobian of stage 1). A connection that changes region within the step (runs
+  // out of its slack onto the preload ramp, or goes solid) is weighted with the
+  // stiffness bound of the region it reaches, so slack run-in is resolved.
   const SolverOptions& o = m.solver;
-  const double tol_v = o.tolerance_mps, tol_x = o.tolerance_mps * o.tolerance_time_s;
-  double err = 0.0, ex_prev = 0.0;
+  const double tol_v = o.tolerance_mps, inv_tol_f = 1.0 / o.force_tolerance_N;
+  double err = 0.0, ex_prev = 0.0, ev_prev = 0.0, x_prev_start = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     ws.k2x[i] += gh * ws.k2v[i];
     const double ev = 0.5 * h * (ws.k1v[i] + ws.k2v[i]);
     const double ex = 0.5 * h * (ws.k1x[i] + ws.k2x[i]);
     err = std::max(err, std::abs(ev) / (tol_v + o.relative_tolerance * std::abs(s.v[i])));
-    if (i > 0) err = std::max(err, std::abs(ex - ex_prev) / tol_x);
-    ex_prev = ex;
+    const double x_start = s.x[i];
     s.x[i] += h * (1.5 * ws.k1x[i] + 0.5 * ws.k2x[i]);
     s.v[i] += h * (1.5 * ws.k1v[i] + 0.5 * ws.k2v[i]);
+    if (i > 0) {
+      const std::size_t j = i - 1;
+      const DraftGearParams& gear = m.connections[j];
+      const double d0 = x_prev_start - x_start - m.spacing_m[j];
+      const double d1 = s.x[j] - s.x[i] - m.spacing_m[j];
+      double K = ws.K_N_per_m[j];
+      if (GearRegion(gear, d0) != GearRegion(gear, d1)) K = std::max(K, StiffnessBound(gear, d1));
+      const double ef = K * std::abs(ex - ex_prev) + ws.C_Ns_per_m[j] * std::abs(ev - ev_prev);
+      err = std::max(err, ef * inv_tol_f);
+    }
+    ex_prev = ex;
+    ev_prev = ev;
+    x_prev_start = x_start;
   }
   // work integrals: the same combination reduces to the trapezoid over the stages
   Accumulate(s.work, p1, 0.5 * h);

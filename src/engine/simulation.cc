@@ -162,9 +162,13 @@ namespace {
 // Vehicles whose velocity crossed zero in the last step and that would be held are
 // brought to rest; their remaining kinetic energy was taken by the resistance.
 // Returns true when any velocity changed (forces must be re-evaluated).
-bool UpdateStick(const TrainModel& m, TrainState& s, const Workspace& ws, const std::vector<double>& v_prev) {
+// Vehicles flagged in `released` broke away at this very instant and are not held
+// again by it.
+bool UpdateStick(const TrainModel& m, TrainState& s, const Workspace& ws, const std::vector<double>& v_prev,
+                 const std::vector<std::uint8_t>& released) {
   bool changed = false;
   for (std::size_t i = 0; i < s.v.size(); ++i) {
+    if (released[i]) continue;
     const bool held = std::abs(ws.drive_N[i]) <= ws.hold_N[i];
     if (s.stuck[i]) {
       if (!held) s.stuck[i] = 0;
@@ -241,6 +245,11 @@ class TripLoop {
   TrainState prev_;       // state at the start of the step just taken
   bool have_prev_ = false;
   std::vector<double> prev_force_;  // coupler forces at the previous step
+  // breakaway events: per held vehicle, hold - |drive| at the start of the step just
+  // taken (>= 0), and the vehicles released at the current instant
+  std::vector<double> hold_margin_;
+  std::vector<std::uint8_t> released_;
+  bool any_stuck_ = false;
   // energies at the start, for the ledger
   double KE0_, PE0_, U0_, front0_;
   std::chrono::steady_clock::time_point wall_last_;
@@ -256,14 +265,16 @@ TripLoop::TripLoop(const TrainModel& m, Workspace& ws, TripObserver* observer)
       adaptive_(so_.adaptive && so_.scheme == IntegrationScheme::kRosenbrock2),
       time_schedule_(m.driving.mode == DrivingMode::kSchedule &&
                      m.driving.schedule.axis() == ScheduleAxis::kTime),
-      h_max_(so_.step_s),
+      h_max_(adaptive_ ? so_.max_step_s : so_.step_s),
       out_dt_(so_.output_interval_s),
       ctl_dt_(m.driving.driver.control_interval_s),
       t_eps_(1e-9 * h_max_),
       s_(InitialState(m)),
-      h_try_(adaptive_ ? 0.1 * h_max_ : h_max_),
+      h_try_(adaptive_ ? std::min(so_.step_s, h_max_) : h_max_),
       last_h_(h_max_),
-      prev_force_(nc_, 0.0) {
+      prev_force_(nc_, 0.0),
+      hold_margin_(n_, 0.0),
+      released_(n_, 0) {
   // nothing of an earlier trip (other model, stale route hints) may reach this one
   ws_.Resize(m_);
   Envelopes& env = r_.envelopes;
@@ -299,27 +310,61 @@ TripResult TripLoop::Run() {
   return std::move(r_);
 }
 
-// Stage: stick/slip. Stick/slip is decided per step: a vehicle held at the start of a
-// step is pinned for the whole step. If the forces at the end of the step would have
-// broken it away, the step is redone with the vehicle free, so no impulse is lost
-// (the two-wagon impact conserves momentum to round-off). Then vehicles coming to
+// Stage: stick/slip (docs/model.md). A vehicle held at the start of a step is pinned
+// while its net driving force stays within its hold (starting resistance plus brake).
+// If the forces at the end of the step exceed it, the breakaway is an event: the
+// instant is located by linear interpolation of hold - |drive| over the step, the
+// step is redone up to that instant with the vehicle still held, and the vehicle is
+// released there. (When that instant is within solver.min_step_s of the step start,
+// the step is redone with the vehicle free from its start instead.) No impulse is
+// lost: the two-wagon impact conserves momentum to round-off. Then vehicles coming to
 // rest are held by their starting resistance (UpdateStick). On return ws_ holds the
 // forces at s_ as it was before that clamp; true: a velocity was clamped to zero, so
 // they are stale.
 bool TripLoop::StickSlip() {
+  std::fill(released_.begin(), released_.end(), 0);
   if (have_prev_) {
     for (int redo = 0;; ++redo) {
       EvaluateAtState();
+      if (!any_stuck_) break;
+      // earliest breakaway within the step just taken, as a fraction of it
+      double theta = 1.0;
       bool broke = false;
       for (std::size_t i = 0; i < n_; ++i) {
-        if (s_.stuck[i] && std::abs(ws_.drive_N[i]) > ws_.hold_N[i]) {
-          prev_.stuck[i] = 0;
-          broke = true;
-        }
+        if (!s_.stuck[i]) continue;
+        const double margin = ws_.hold_N[i] - std::abs(ws_.drive_N[i]);
+        if (margin >= 0.0) continue;
+        broke = true;
+        theta = std::min(theta, hold_margin_[i] / (hold_margin_[i] - margin));
       }
       if (!broke || redo > static_cast<int>(n_)) break;
+      const double h_event = theta * last_h_;
+      const bool locate = h_event >= so_.min_step_s && last_h_ - h_event >= so_.min_step_s;
+      // the vehicles that break at the located instant (or, unlocated, in this step)
+      std::vector<std::uint8_t>& rel = released_;
+      for (std::size_t i = 0; i < n_; ++i) {
+        if (!s_.stuck[i]) continue;
+        const double margin = ws_.hold_N[i] - std::abs(ws_.drive_N[i]);
+        if (margin >= 0.0) continue;
+        const double th = hold_margin_[i] / (hold_margin_[i] - margin);
+        if (!locate || th <= theta * (1.0 + 1e-9)) rel[i] = 1;
+      }
       s_ = prev_;
       EvaluateAtState();
+      if (locate) {
+        // up to the breakaway with every vehicle still held, then release
+        Step(m_, s_, ws_, h_event);
+        ++s_.step;
+        s_.t_s = prev_.t_s + h_event;
+        last_h_ = h_event;
+        last_t_ = s_.t_s;
+        for (std::size_t i = 0; i < n_; ++i)
+          if (rel[i]) s_.stuck[i] = 0;
+        EvaluateAtState();
+        break;
+      }
+      for (std::size_t i = 0; i < n_; ++i)
+        if (rel[i]) prev_.stuck[i] = s_.stuck[i] = 0;
       Step(m_, s_, ws_, last_h_);
       ++s_.step;
       s_.t_s = last_t_;
@@ -327,7 +372,7 @@ bool TripLoop::StickSlip() {
   } else {
     EvaluateAtState();
   }
-  return UpdateStick(m_, s_, ws_, have_prev_ ? prev_.v : s_.v);
+  return UpdateStick(m_, s_, ws_, have_prev_ ? prev_.v : s_.v, released_);
 }
 
 // Stage: controls for this step. The driver acts on its control grid; a schedule is
@@ -544,6 +589,12 @@ double TripLoop::NextEvent(double t) const {
 void TripLoop::Advance() {
   prev_ = s_;
   have_prev_ = true;
+  any_stuck_ = false;
+  for (std::size_t i = 0; i < n_; ++i) {
+    if (!s_.stuck[i]) continue;
+    any_stuck_ = true;
+    hold_margin_[i] = std::max(0.0, ws_.hold_N[i] - std::abs(ws_.drive_N[i]));
+  }
   const double t_next = NextEvent(s_.t_s);
   for (;;) {
     double h = std::min(h_try_, h_max_);

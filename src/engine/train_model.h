@@ -35,14 +35,15 @@ const char* SchemeName(IntegrationScheme s);
 
 struct SolverOptions {
   IntegrationScheme scheme = IntegrationScheme::kRosenbrock2;
-  double step_s = 0.005;         // the step (fixed), or the largest step (adaptive)
-  // Adaptive step control (rosenbrock2 only): the local error of every velocity must
-  // stay within tolerance_mps + relative_tolerance |v|, and of every connection
-  // deflection within tolerance_mps * tolerance_time_s.
+  double step_s = 0.005;         // the step (fixed schemes); adaptive: the first step tried
+  double max_step_s = 0.5;       // adaptive: the largest step
+  // Adaptive step control (rosenbrock2 only, docs/integration.md): the local error of
+  // every velocity must stay within tolerance_mps + relative_tolerance |v|, and the
+  // local error of every connection force within force_tolerance_N.
   bool adaptive = true;
   double tolerance_mps = 1e-4;
   double relative_tolerance = 1e-4;
-  double tolerance_time_s = 0.01;
+  double force_tolerance_N = 1000.0;
   double min_step_s = 1e-6;
   double output_interval_s = 1.0;
   double max_time_s = 4.0 * 3600.0;  // hard stop

@@ -335,14 +335,15 @@ void AddDriverBindings(TableBuilder& t) {
 
 void AddSolverBindings(TableBuilder& t) {
   const std::string s = "solver";
-  t.Train(s, "step_s", "s", "s", kOne, OpenLo(0, 0.1), 0.005, "the step (fixed schemes) or the largest step (adaptive)",
+  t.Train(s, "step_s", "s", "s", kOne, OpenLo(0, 0.1), 0.005, "the step (fixed schemes); adaptive: the first step tried",
           HS_TRAIN(solver.step_s));
+  t.Train(s, "max_step_s", "s", "s", kOne, OpenLo(0, 10), 0.5, "adaptive: the largest step", HS_TRAIN(solver.max_step_s));
   t.Train(s, "tolerance_mps", "m/s", "m/s", kOne, OpenLo(0, 1), 1e-4, "adaptive: absolute local error of every velocity",
           HS_TRAIN(solver.tolerance_mps));
   t.Train(s, "relative_tolerance", "", "1", kOne, Closed(0, 1), 1e-4, "adaptive: relative local error of every velocity",
           HS_TRAIN(solver.relative_tolerance));
-  t.Train(s, "tolerance_time_s", "s", "s", kOne, OpenLo(0, 10), 0.01,
-          "adaptive: deflection error allowed = tolerance_mps x this", HS_TRAIN(solver.tolerance_time_s));
+  t.Train(s, "force_tolerance_kN", "kN", "N", kKilo, OpenLo(0, 1000), 1.0,
+          "adaptive: local error of every connection force in one step", HS_TRAIN(solver.force_tolerance_N));
   t.Train(s, "min_step_s", "s", "s", kOne, OpenLo(0, 0.1), 1e-6, "adaptive: smallest step", HS_TRAIN(solver.min_step_s),
           "<= step_s");
   t.Train(s, "output_interval_s", "s", "s", kOne, OpenLo(0, 3600), 1.0, "history sampling interval",
