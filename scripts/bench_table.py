@@ -9,7 +9,9 @@ practice of LTD codes. Rows:
   - the case-study trip (studies/tdeas_case/trip.toml) over a segment of SEGMENT_S
     simulated seconds, with the recorded controls of the default run replayed, so
     the solvers differ only in their integration: the default solver, RK4 at 1 ms,
-    and the reference (rosenbrock2 at tolerance 1e-7, cached in build/bench_cache);
+    and the reference (rosenbrock2 at 0.01 kN and 1e-6 m/s, cached in
+    build/bench_cache), with the floor: the reference recomputed with every wagon
+    1e-6 heavier;
   - the whole trip with the default solver (wall time);
   - sweep throughput with 1 and 2 threads, and the parallel efficiency;
   - peak resident memory of a 1,000-run and a 10,000-run scalar sweep.
@@ -102,14 +104,21 @@ def main():
     run([hs, "run", TRIP, "-o", os.path.join(tmp, "rec.h5"), "-q", "--set", seg, "--record-controls", controls])
     replay = ["--set", "driving.mode=schedule", "--set", f'driving.schedule_file="{controls}"', "--set", seg]
 
-    # reference: tolerance 1e-7 (cached by segment length and binary time)
+    # reference: tolerances 100 times tighter than the default (cached by segment
+    # length and binary time); and the same with every wagon 1e-6 heavier (100 g in
+    # 100 t), whose difference from the reference is the floor below which no
+    # solver's error means anything: the conditioning of the trip itself
     stamp = int(os.path.getmtime(hs))
-    ref_path = os.path.join(cache, f"reference_{a.segment:g}s_{stamp}.h5")
-    if not os.path.exists(ref_path):
-        print(f"bench: computing the converged reference for {a.segment:g} s (tolerance 1e-7, once)...", file=sys.stderr)
-        run([hs, "run", TRIP, "-o", ref_path, "-q"] + replay +
-            ["--set", "solver.tolerance_mps=1e-7", "--set", "solver.relative_tolerance=1e-7"])
-    ref = Trip(ref_path)
+    tight = ["--set", "solver.force_tolerance_kN=0.01", "--set", "solver.tolerance_mps=1e-6",
+             "--set", "solver.relative_tolerance=1e-6"]
+    refs = {}
+    for name, extra in (("reference", []), ("perturbed", ["--set", "vehicle_types.C80.mass_t=100.0001"])):
+        path = os.path.join(cache, f"{name}_{a.segment:g}s_{stamp}.h5")
+        if not os.path.exists(path):
+            print(f"bench: computing the {name} for {a.segment:g} s (once)...", file=sys.stderr)
+            run([hs, "run", TRIP, "-o", path, "-q"] + replay + tight + extra)
+        refs[name] = Trip(path)
+    ref = refs["reference"]
 
     def timed(label, extra, runs):
         walls = []
@@ -119,7 +128,7 @@ def main():
             walls.append(w)
         return label, statistics.median(walls), Trip(out)
 
-    cases = [timed("default (rosenbrock2, 1e-4 m/s)", [], a.runs),
+    cases = [timed("default (rosenbrock2, 1 kN, 1e-4 m/s)", [], a.runs),
              timed("RK4, fixed 1 ms (baseline)", ["--set", "solver.scheme=rk4", "--set", "solver.adaptive=false",
                                                   "--set", "solver.step_s=0.001", "--set", "solver.min_step_s=1e-6"], 1)]
     base_wall = cases[1][1]
@@ -133,9 +142,13 @@ def main():
         d, b, env, en = t.errors(ref)
         print(f"{label:34s} {wall:8.2f} {t.time / wall:12.0f} {base_wall / wall:7.1f}x {t.steps:9d} "
               f"{t.steps * t.n / wall:12.3e} {pct(d):>11s} {pct(b):>11s} {pct(env):>11s} {pct(en):>10s}")
-    print(f"{'reference (rosenbrock2, 1e-7)':34s} {'':8s} {'':12s} {'':8s} {ref.steps:9d}")
+    d, b, env, en = refs["perturbed"].errors(ref)
+    print(f"{'reference (0.01 kN, 1e-6 m/s)':34s} {'':8s} {'':12s} {'':8s} {ref.steps:9d}")
+    print(f"{'floor: reference, wagons +1e-6':34s} {'':8s} {'':12s} {'':8s} {refs['perturbed'].steps:9d} {'':12s} "
+          f"{pct(d):>11s} {pct(b):>11s} {pct(env):>11s} {pct(en):>10s}")
     print("  errors against the reference: peak draft and buff force, the worst connection's force envelope"
-          " (relative to that connection's peak), the worst energy term")
+          " (relative to that connection's peak), the worst energy term; the floor row is the reference\n"
+          "  recomputed with every wagon 1e-6 heavier: differences of that size are the trip's own sensitivity")
 
     if not a.quick:
         walls = []

@@ -104,12 +104,14 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   ChainRhs(m, ws, ws.k2x.data(), ws.k1v.data(), gh);
   SolveChain(m, s, ws, ws.k2v.data());
   // Local error estimate against the embedded first-order solution y_n + h k1:
-  // e = h (k1 + k2) / 2. It is held within tolerance on every velocity and, in the
-  // units users read, on every connection force: the force error is the deflection
+  // e = h (k1 + k2) / 2. It is held within tolerance on every velocity, on every
+  // connection's rate d(delta)/dt (absolutely: tolerance_mps) and, in the units
+  // users read, on every connection force: the force error is the deflection
   // and rate errors of the connection times its stiffness and damping (the
   // Jacobian of stage 1). A connection that changes region within the step (runs
   // out of its slack onto the preload ramp, or goes solid) is weighted with the
-  // stiffness bound of the region it reaches, so slack run-in is resolved.
+  // stiffness bound of the region it reaches, and one inside its slack with that of
+  // the engagement ahead, so slack run-in is resolved.
   const SolverOptions& o = m.solver;
   const double tol_v = o.tolerance_mps, inv_tol_f = 1.0 / o.force_tolerance_N;
   double err = 0.0, ex_prev = 0.0, ev_prev = 0.0, x_prev_start = 0.0;
@@ -127,9 +129,19 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
       const double d0 = x_prev_start - x_start - m.spacing_m[j];
       const double d1 = s.x[j] - s.x[i] - m.spacing_m[j];
       double K = ws.K_N_per_m[j];
-      if (GearRegion(gear, d0) != GearRegion(gear, d1)) K = std::max(K, StiffnessBound(gear, d1));
-      const double ef = K * std::abs(ex - ex_prev) + ws.C_Ns_per_m[j] * std::abs(ev - ev_prev);
-      err = std::max(err, ef * inv_tol_f);
+      const int r0 = GearRegion(gear, d0), r1 = GearRegion(gear, d1);
+      if (r0 != r1) {
+        K = std::max(K, StiffnessBound(gear, d1));
+      } else if (r1 == 0) {
+        // inside the slack the gap decides the run-in to come: weighted with the
+        // stiffness of the engagement it leads to
+        const GearSide& side = d1 >= 0.0 ? gear.draft : gear.buff;
+        K = StiffnessBound(gear, std::copysign(side.slack_m + 0.5 * side.engagement_m, d1));
+      }
+      const double dev = std::abs(ev - ev_prev);
+      const double ef = K * std::abs(ex - ex_prev) + ws.C_Ns_per_m[j] * dev;
+      // the connection's rate, absolutely: it sets the slack gaps and impact speeds
+      err = std::max(err, std::max(ef * inv_tol_f, dev / tol_v));
     }
     ex_prev = ex;
     ev_prev = ev;

@@ -1,0 +1,111 @@
+// Convergence of the peak coupler forces with the solver tolerance on a short slack
+// run-out and run-in: a locomotive and 20 wagons start from rest with the couplers
+// bunched under full traction (breakaway, then the slack runs out wagon by wagon),
+// and then the dynamic brake runs the slack in again. The adaptive rosenbrock2 step
+// control holds the local error of every connection force within
+// solver.force_tolerance_kN and every connection's rate within solver.tolerance_mps
+// (docs/integration.md); tightening them must bring the peak draft and buff forces
+// and every connection's force envelope towards a converged reference (a force
+// tolerance of 0.01 kN and 1e-7 m/s), and take more steps.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "validation/test_models.h"
+
+namespace haulsim {
+namespace {
+
+using testing::LevelRoute;
+using testing::Wagon;
+
+TrainModel RunInModel(double force_tolerance_N) {
+  VehicleType loco = Wagon(138e3);
+  loco.name = "loco";
+  loco.kind = VehicleKind::kLocomotive;
+  loco.length_m = 20.0;
+  loco.loco.traction.max_force_N = 500e3;
+  loco.loco.traction.max_power_W = 9.6e6;
+  loco.loco.dynamic_brake.max_force_N = 400e3;
+  loco.loco.dynamic_brake.max_power_W = 9.6e6;
+  loco.loco.dynamic_brake.fade_speed_mps = 1.0;
+  std::vector<std::uint16_t> seq(21, 1);
+  seq[0] = 0;
+  TrainModel m = AssembleTrain({loco, Wagon(100e3)}, seq, {DraftGearParams{}}, {}, LevelRoute(5000.0));
+  m.initial.front_position_m = 1000.0;
+  m.initial.couplers = CouplerStart::kBunched;
+  m.initial.speed_mps.assign(21, 0.0);
+  Controls pull, brake;
+  pull.traction = 1.0;
+  brake.dynamic_brake = 1.0;
+  m.driving.mode = DrivingMode::kSchedule;
+  m.driving.schedule = ControlSchedule(ScheduleAxis::kTime, {0.0, 25.0, 31.0}, {pull, Controls{}, brake});
+  m.solver.force_tolerance_N = force_tolerance_N;
+  m.solver.output_interval_s = 0.5;
+  m.solver.max_time_s = 45.0;
+  Validate(m);
+  return m;
+}
+
+struct Errors {
+  double draft = 0.0, buff = 0.0, envelope = 0.0;
+  std::int64_t steps = 0;
+};
+
+Errors Against(const TripResult& r, const TripResult& ref) {
+  Errors e;
+  e.draft = std::abs(r.summary.max_draft_force_N - ref.summary.max_draft_force_N) / ref.summary.max_draft_force_N;
+  e.buff = std::abs(r.summary.max_buff_force_N - ref.summary.max_buff_force_N) / ref.summary.max_buff_force_N;
+  const Envelopes &a = r.envelopes, &b = ref.envelopes;
+  for (std::size_t i = 0; i < b.max_force_N.size(); ++i) {
+    const double scale = std::max({std::abs(b.max_force_N[i]), std::abs(b.min_force_N[i]), 1.0});
+    e.envelope = std::max({e.envelope, std::abs(a.max_force_N[i] - b.max_force_N[i]) / scale,
+                           std::abs(a.min_force_N[i] - b.min_force_N[i]) / scale});
+  }
+  e.steps = r.summary.steps;
+  return e;
+}
+
+TEST(Convergence, PeakForcesConvergeAsTheForceToleranceTightens) {
+  TrainModel ref_model = RunInModel(10.0);
+  ref_model.solver.tolerance_mps = ref_model.solver.relative_tolerance = 1e-7;
+  const TripResult ref = RunTrip(ref_model);
+  ASSERT_EQ(ref.status, TripStatus::kTimeLimit) << ref.message;
+  // the case has real slack action: a draft peak at run-out, a buff peak at run-in
+  EXPECT_GT(ref.summary.max_draft_force_N, 300e3);
+  EXPECT_GT(ref.summary.max_buff_force_N, 100e3);
+  std::vector<Errors> errs;
+  // both tolerances tighten together: force_tolerance_kN and tolerance_mps (which
+  // bounds the connection rates, so the slack gaps) in the default ratio 1 kN : 1e-4 m/s
+  for (double tol_kN : {8.0, 4.0, 2.0, 1.0, 0.5, 0.25}) {
+    TrainModel m = RunInModel(tol_kN * 1e3);
+    m.solver.tolerance_mps = 1e-4 * tol_kN;
+    const TripResult r = RunTrip(m);
+    ASSERT_EQ(r.status, TripStatus::kTimeLimit) << r.message;
+    errs.push_back(Against(r, ref));
+    std::printf("force tolerance %5.2f kN: %7lld steps, peak draft %.4f %%, peak buff %.4f %%, worst envelope %.4f %%\n",
+                tol_kN, static_cast<long long>(errs.back().steps), 100 * errs.back().draft, 100 * errs.back().buff,
+                100 * errs.back().envelope);
+  }
+  std::printf("reference (0.01 kN): %lld steps, peak draft %.2f kN, peak buff %.2f kN\n",
+              static_cast<long long>(ref.summary.steps), ref.summary.max_draft_force_N / 1e3,
+              ref.summary.max_buff_force_N / 1e3);
+  for (std::size_t k = 1; k < errs.size(); ++k) {
+    // tighter costs more steps and never gives a worse envelope
+    EXPECT_GT(errs[k].steps, errs[k - 1].steps) << "tolerance index " << k;
+    EXPECT_LE(errs[k].envelope, errs[k - 1].envelope) << "tolerance index " << k;
+  }
+  // and at the tightest, every peak is close to converged
+  EXPECT_LT(errs.back().draft, errs.front().draft);
+  EXPECT_LT(errs.back().buff, errs.front().buff);
+  EXPECT_LT(errs.back().draft, 1e-4);
+  EXPECT_LT(errs.back().buff, 1e-4);
+  EXPECT_LT(errs.back().envelope, 0.03);
+  EXPECT_LT(errs.back().envelope, 0.2 * errs.front().envelope);
+}
+
+}  // namespace
+}  // namespace haulsim
