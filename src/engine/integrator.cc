@@ -31,44 +31,43 @@ void Accumulate(WorkIntegrals& w, const PowerTerms& p, double f) {
 }
 
 // Factors W' = M - g h C - g^2 h^2 K (tridiagonal, symmetric, diagonally dominant:
-// M > 0 and the connection terms e >= 0) once per step: the Thomas algorithm's
-// modified super-diagonal in tri_cp and the reciprocal pivots in tri_b. Rows of
-// vehicles held by starting resistance are pinned to kv = 0.
+// M > 0 and the connection terms e >= 0) once per step, for the Thomas algorithm:
+// tri_b holds the reciprocal pivots, tri_a the forward multipliers (sub-diagonal
+// times the row's reciprocal pivot) and tri_cp the modified super-diagonal, so each
+// pass of a solve is one multiply-add per row. Rows of vehicles held by starting
+// resistance are pinned to kv = 0 (pivot and multipliers zero).
 void FactorChain(const TrainModel& m, const TrainState& s, Workspace& ws, double gh) {
   const std::size_t n = m.n_vehicles();
-  double* a = ws.tri_a.data();   // sub-diagonal
-  double* ib = ws.tri_b.data();  // reciprocal pivots
+  double* l = ws.tri_a.data();
+  double* ib = ws.tri_b.data();
   double* cp = ws.tri_cp.data();
-  double prev_e = 0.0;
+  double prev_e = 0.0, prev_cp = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     const double e = i + 1 < n ? gh * ws.C_Ns_per_m[i] + gh * gh * ws.K_N_per_m[i] : 0.0;
-    double b = m.inertia_kg[i] + prev_e + e;
-    double lower = -prev_e, upper = -e;
     if (s.stuck[i]) {
-      b = 1.0;
-      lower = upper = 0.0;
+      l[i] = ib[i] = cp[i] = prev_cp = 0.0;
+    } else {
+      // sub-diagonal -prev_e, super-diagonal -e
+      const double piv = m.inertia_kg[i] + prev_e + e + prev_e * prev_cp;
+      ib[i] = 1.0 / piv;
+      l[i] = -prev_e * ib[i];
+      cp[i] = prev_cp = -e * ib[i];
     }
-    a[i] = lower;
-    const double piv = i == 0 ? b : b - lower * cp[i - 1];
-    ib[i] = 1.0 / piv;
-    cp[i] = upper * ib[i];
     prev_e = e;
   }
 }
 
 // Solves W' kv = rhs with the factors; ws.tri_r holds rhs on entry.
-void SolveChain(const TrainModel& m, const TrainState& s, Workspace& ws, double* kv) {
+void SolveChain(const TrainModel& m, Workspace& ws, double* kv) {
   const std::size_t n = m.n_vehicles();
-  const double* a = ws.tri_a.data();
+  const double* l = ws.tri_a.data();
   const double* ib = ws.tri_b.data();
   const double* cp = ws.tri_cp.data();
   double* r = ws.tri_r.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    if (s.stuck[i]) r[i] = 0.0;
-    r[i] = (r[i] - (i > 0 ? a[i] * r[i - 1] : 0.0)) * ib[i];
-  }
-  kv[n - 1] = r[n - 1];
-  for (std::size_t i = n - 1; i-- > 0;) kv[i] = r[i] - cp[i] * kv[i + 1];
+  double prev = 0.0;
+  for (std::size_t i = 0; i < n; ++i) prev = r[i] = r[i] * ib[i] - l[i] * prev;
+  double next = 0.0;
+  for (std::size_t i = n; i-- > 0;) next = kv[i] = r[i] - cp[i] * next;
 }
 
 // rhs_i = F_i - 2 M_i k1v_i (stage 2) + g h (K rx)_i
@@ -91,7 +90,7 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   const PowerTerms p1 = ws.power;
   FactorChain(m, s, ws, gh);
   ChainRhs(m, ws, s.v.data(), nullptr, gh);
-  SolveChain(m, s, ws, ws.k1v.data());
+  SolveChain(m, ws, ws.k1v.data());
   for (std::size_t i = 0; i < n; ++i) {
     ws.k1x[i] = s.v[i] + gh * ws.k1v[i];
     ws.x1[i] = s.x[i] + h * ws.k1x[i];
@@ -102,7 +101,7 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   const PowerTerms p2 = ws.power;
   for (std::size_t i = 0; i < n; ++i) ws.k2x[i] = ws.v1[i] - 2.0 * ws.k1x[i];  // rx of stage 2
   ChainRhs(m, ws, ws.k2x.data(), ws.k1v.data(), gh);
-  SolveChain(m, s, ws, ws.k2v.data());
+  SolveChain(m, ws, ws.k2v.data());
   // Local error estimate against the embedded first-order solution y_n + h k1:
   // e = h (k1 + k2) / 2. It is held within tolerance on every velocity, on every
   // connection's rate d(delta)/dt (absolutely: tolerance_mps) and, in the units

@@ -242,7 +242,35 @@ class TripLoop {
   double h_try_;          // next step length the controller proposes
   double last_h_;         // length of the step just taken
   double last_t_ = 0.0;   // time at its end
-  TrainState prev_;       // state at the start of the step just taken
+  // The part of the state a step changes, as it was at the start of the step just
+  // taken: what a rejected step or a breakaway redo restores. (Controls, driver and
+  // brake state change only between steps, so they are not copied every step.)
+  struct StepStart {
+    double t_s = 0.0;
+    std::int64_t step = 0, stick_events = 0;
+    std::vector<double> x, v;
+    std::vector<std::uint8_t> stuck;
+    WorkIntegrals work;
+    void Save(const TrainState& s) {
+      t_s = s.t_s;
+      step = s.step;
+      stick_events = s.stick_events;
+      x = s.x;
+      v = s.v;
+      stuck = s.stuck;
+      work = s.work;
+    }
+    void Restore(TrainState& s) const {
+      s.t_s = t_s;
+      s.step = step;
+      s.stick_events = stick_events;
+      s.x = x;
+      s.v = v;
+      s.stuck = stuck;
+      s.work = work;
+    }
+  };
+  StepStart prev_;
   bool have_prev_ = false;
   std::vector<double> prev_force_;  // coupler forces at the previous step
   // breakaway events: per held vehicle, hold - |drive| at the start of the step just
@@ -349,7 +377,7 @@ bool TripLoop::StickSlip() {
         const double th = hold_margin_[i] / (hold_margin_[i] - margin);
         if (!locate || th <= theta * (1.0 + 1e-9)) rel[i] = 1;
       }
-      s_ = prev_;
+      prev_.Restore(s_);
       EvaluateAtState();
       if (locate) {
         // up to the breakaway with every vehicle still held, then release
@@ -587,7 +615,7 @@ double TripLoop::NextEvent(double t) const {
 // its local error is within tolerance), landing exactly on the next event. prev_ keeps
 // the state the step started from, for the breakaway redo and the peak search.
 void TripLoop::Advance() {
-  prev_ = s_;
+  prev_.Save(s_);
   have_prev_ = true;
   any_stuck_ = false;
   for (std::size_t i = 0; i < n_; ++i) {
@@ -607,7 +635,7 @@ void TripLoop::Advance() {
     if (adaptive_ && err > 1.0 && h > so_.min_step_s) {
       // reject: restore and retry with a shorter step (order-2 controller)
       h_try_ = std::max(so_.min_step_s, h * std::max(0.2, 0.9 / std::sqrt(err)));
-      s_ = prev_;
+      prev_.Restore(s_);
       EvaluateAtState();
       continue;
     }

@@ -4,9 +4,9 @@
 // and then the dynamic brake runs the slack in again. The adaptive rosenbrock2 step
 // control holds the local error of every connection force within
 // solver.force_tolerance_kN and every connection's rate within solver.tolerance_mps
-// (docs/integration.md); tightening them must bring the peak draft and buff forces
-// and every connection's force envelope towards a converged reference (a force
-// tolerance of 0.01 kN and 1e-7 m/s), and take more steps.
+// (docs/integration.md); tightening them must take more steps and bring the peak
+// draft and buff forces and the connections' force envelopes towards a converged
+// reference (a force tolerance of 0.0025 kN and 2.5e-7 m/s).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -51,7 +51,7 @@ TrainModel RunInModel(double force_tolerance_N) {
 }
 
 struct Errors {
-  double draft = 0.0, buff = 0.0, envelope = 0.0;
+  double draft = 0.0, buff = 0.0, envelope = 0.0, envelope_rms = 0.0;
   std::int64_t steps = 0;
 };
 
@@ -62,16 +62,20 @@ Errors Against(const TripResult& r, const TripResult& ref) {
   const Envelopes &a = r.envelopes, &b = ref.envelopes;
   for (std::size_t i = 0; i < b.max_force_N.size(); ++i) {
     const double scale = std::max({std::abs(b.max_force_N[i]), std::abs(b.min_force_N[i]), 1.0});
-    e.envelope = std::max({e.envelope, std::abs(a.max_force_N[i] - b.max_force_N[i]) / scale,
-                           std::abs(a.min_force_N[i] - b.min_force_N[i]) / scale});
+    const double hi = std::abs(a.max_force_N[i] - b.max_force_N[i]) / scale;
+    const double lo = std::abs(a.min_force_N[i] - b.min_force_N[i]) / scale;
+    e.envelope = std::max({e.envelope, hi, lo});
+    e.envelope_rms += hi * hi + lo * lo;
   }
+  e.envelope_rms = std::sqrt(e.envelope_rms / (2.0 * static_cast<double>(b.max_force_N.size())));
   e.steps = r.summary.steps;
   return e;
 }
 
 TEST(Convergence, PeakForcesConvergeAsTheForceToleranceTightens) {
-  TrainModel ref_model = RunInModel(10.0);
-  ref_model.solver.tolerance_mps = ref_model.solver.relative_tolerance = 1e-7;
+  TrainModel ref_model = RunInModel(2.5);
+  ref_model.solver.tolerance_mps = 2.5e-7;
+  ref_model.solver.relative_tolerance = 1e-7;
   const TripResult ref = RunTrip(ref_model);
   ASSERT_EQ(ref.status, TripStatus::kTimeLimit) << ref.message;
   // the case has real slack action: a draft peak at run-out, a buff peak at run-in
@@ -86,25 +90,27 @@ TEST(Convergence, PeakForcesConvergeAsTheForceToleranceTightens) {
     const TripResult r = RunTrip(m);
     ASSERT_EQ(r.status, TripStatus::kTimeLimit) << r.message;
     errs.push_back(Against(r, ref));
-    std::printf("force tolerance %5.2f kN: %7lld steps, peak draft %.4f %%, peak buff %.4f %%, worst envelope %.4f %%\n",
+    std::printf("force tolerance %5.2f kN: %7lld steps, peak draft %.4f %%, peak buff %.4f %%, envelopes: worst %.3f %%, rms %.3f %%\n",
                 tol_kN, static_cast<long long>(errs.back().steps), 100 * errs.back().draft, 100 * errs.back().buff,
-                100 * errs.back().envelope);
+                100 * errs.back().envelope, 100 * errs.back().envelope_rms);
   }
-  std::printf("reference (0.01 kN): %lld steps, peak draft %.2f kN, peak buff %.2f kN\n",
+  std::printf("reference (0.0025 kN, 2.5e-7 m/s): %lld steps, peak draft %.2f kN, peak buff %.2f kN\n",
               static_cast<long long>(ref.summary.steps), ref.summary.max_draft_force_N / 1e3,
               ref.summary.max_buff_force_N / 1e3);
   for (std::size_t k = 1; k < errs.size(); ++k) {
-    // tighter costs more steps and never gives a worse envelope
+    // tighter costs more steps and brings the envelopes, taken over all connections,
+    // closer to converged
     EXPECT_GT(errs[k].steps, errs[k - 1].steps) << "tolerance index " << k;
-    EXPECT_LE(errs[k].envelope, errs[k - 1].envelope) << "tolerance index " << k;
+    EXPECT_LT(errs[k].envelope_rms, errs[k - 1].envelope_rms) << "tolerance index " << k;
   }
-  // and at the tightest, every peak is close to converged
+  // at the tightest, every peak is close to converged, the worst connection's too
   EXPECT_LT(errs.back().draft, errs.front().draft);
   EXPECT_LT(errs.back().buff, errs.front().buff);
   EXPECT_LT(errs.back().draft, 1e-4);
   EXPECT_LT(errs.back().buff, 1e-4);
   EXPECT_LT(errs.back().envelope, 0.03);
-  EXPECT_LT(errs.back().envelope, 0.2 * errs.front().envelope);
+  EXPECT_LT(errs.back().envelope, 0.1 * errs.front().envelope);
+  EXPECT_LT(errs.back().envelope_rms, 0.005);
 }
 
 }  // namespace
