@@ -86,8 +86,9 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   const std::size_t n = m.n_vehicles();
   const double g = 1.0 + 1.0 / std::sqrt(2.0);
   const double gh = g * h;
-  // stage 1: W k1 = f(y_n); ws holds f(y_n) and J
-  const PowerTerms p1 = ws.power;
+  // stage 1: W k1 = f(y_n); ws holds f(y_n) and J (kept for a retry)
+  const PowerTerms p1 = ws.power_start = ws.power;
+  std::copy(ws.force_N.begin(), ws.force_N.end(), ws.force_start_N.begin());
   FactorChain(m, s, ws, gh);
   ChainRhs(m, ws, s.v.data(), nullptr, gh);
   SolveChain(m, ws, ws.k1v.data());

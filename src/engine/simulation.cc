@@ -32,13 +32,13 @@ Workspace::Workspace(const TrainModel& m) { Resize(m); }
 
 void Workspace::Resize(const TrainModel& m) {
   const std::size_t n = m.n_vehicles(), c = m.n_connections();
-  for (auto* a : {&force_N, &accel_mps2, &drive_N, &hold_N, &brake_pressure_Pa, &x1, &v1, &k1x, &k1v, &k2x, &k2v, &k3x, &k3v, &k4x,
-                  &k4v, &tri_a, &tri_b, &tri_r, &tri_cp})
+  for (auto* a : {&force_N, &accel_mps2, &drive_N, &hold_N, &brake_pressure_Pa, &x1, &v1, &k1x, &k1v, &k2x, &k2v, &k3x, &k3v,
+                  &force_start_N, &tri_a, &tri_b, &tri_r, &tri_cp})
     a->assign(n, 0.0);
   for (auto* a : {&delta_m, &delta_rate_mps, &coupler_N, &K_N_per_m, &C_Ns_per_m}) a->assign(c, 0.0);
   // route hints index the previous model's route: a stale one must not carry over
   route_hint.assign(n, 0);
-  power = p1 = p2 = p3 = PowerTerms{};
+  power = power_start = PowerTerms{};
 }
 
 TrainState InitialState(const TrainModel& m) {
@@ -636,7 +636,13 @@ void TripLoop::Advance() {
       // reject: restore and retry with a shorter step (order-2 controller)
       h_try_ = std::max(so_.min_step_s, h * std::max(0.2, 0.9 / std::sqrt(err)));
       prev_.Restore(s_);
-      EvaluateAtState();
+      if (so_.scheme == IntegrationScheme::kRosenbrock2) {
+        // the stage-1 forces and Jacobian of the start state are still at hand
+        std::copy(ws_.force_start_N.begin(), ws_.force_start_N.end(), ws_.force_N.begin());
+        ws_.power = ws_.power_start;
+      } else {
+        EvaluateAtState();
+      }
       continue;
     }
     if (adaptive_) {

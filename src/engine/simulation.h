@@ -54,8 +54,12 @@ struct Workspace {
   PowerTerms power;
   std::vector<std::size_t> route_hint;  // per vehicle: last route segment
   // integrator stages
-  std::vector<double> x1, v1, k1x, k1v, k2x, k2v, k3x, k3v, k4x, k4v;
-  PowerTerms p1, p2, p3;
+  std::vector<double> x1, v1, k1x, k1v, k2x, k2v, k3x, k3v;
+  // rosenbrock2: the forces and powers of stage 1 (at the step's start), kept so a
+  // rejected step is retried without evaluating them again (the Jacobian arrays
+  // K_N_per_m and C_Ns_per_m are only written by evaluations with the Jacobian)
+  std::vector<double> force_start_N;
+  PowerTerms power_start;
   // tridiagonal system
   std::vector<double> tri_a, tri_b, tri_r, tri_cp;
 };
