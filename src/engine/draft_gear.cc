@@ -29,39 +29,167 @@ double TableForce(const PiecewiseLinear& t, double k_lim, double u, double* slop
 
 }  // namespace
 
+SideConstants DeriveSide(const GearSide& s) {
+  SideConstants k;
+  k.slack_m = s.slack_m;
+  k.engagement_m = s.engagement_m;
+  k.travel_m = s.travel_m;
+  k.preload_N = s.preload_N;
+  k.ramp_slope_N_per_m = s.preload_N / s.engagement_m;
+  k.span_N = s.spring_force_full_N - s.preload_N;
+  k.spring_travel_m = s.travel_m - s.engagement_m;
+  k.spring_exponent = s.spring_exponent;
+  k.spring_exponent_m1 = s.spring_exponent - 1.0;
+  k.exponent_kind = s.spring_exponent == 1.0 ? 1 : s.spring_exponent == 2.0 ? 2 : 0;
+  k.spring_force_full_N = s.spring_force_full_N;
+  k.limiting_stiffness_N_per_m = s.limiting_stiffness_N_per_m;
+  k.tan_wedge_angle = s.tan_wedge_angle;
+  k.mu_kinetic = s.mu_kinetic;
+  k.mu_drop = s.mu_static - s.mu_kinetic;
+  k.stribeck_velocity_mps = s.stribeck_velocity_mps;
+  return k;
+}
+
+ConnectionConstants DeriveConnection(const DraftGearParams& p) {
+  ConnectionConstants c;
+  c.draft = DeriveSide(p.draft);
+  c.buff = DeriveSide(p.buff);
+  c.model = p.model;
+  c.smoothing = p.smoothing;
+  c.smoothing_velocity_mps = p.smoothing_velocity_mps;
+  return c;
+}
+
+namespace {
+
+// r^(n-1) of the power-law spring; for n = 1 and 2 without pow (pow(r, 0) = 1 and
+// pow(r, 1) = r exactly).
+inline double SpringPower(const SideConstants& k, double r) {
+  switch (k.exponent_kind) {
+    case 1: return 1.0;
+    case 2: return r;
+    default: return std::pow(r, k.spring_exponent_m1);
+  }
+}
+
+inline double Spring(const SideConstants& k, double d_m, double& slope) {
+  // F_s of Eq. (1): slack, preload ramp, power-law spring; saturates at full travel.
+  const double u = d_m - k.slack_m;
+  const double e = k.engagement_m;
+  if (u <= 0.0) {
+    slope = 0.0;
+    return 0.0;
+  }
+  if (u < e) {
+    slope = k.ramp_slope_N_per_m;
+    return slope * u;
+  }
+  if (u < k.travel_m) {
+    // F_s = F_pre + (F_full - F_pre) r^n, r = (u - e) / (T - e)
+    const double r = (u - e) / k.spring_travel_m;
+    const double rn1 = SpringPower(k, r);
+    slope = k.span_N * k.spring_exponent * rn1 / k.spring_travel_m;
+    return k.preload_N + k.span_N * rn1 * r;
+  }
+  slope = 0.0;
+  return k.spring_force_full_N;
+}
+
+inline double Solid(const SideConstants& k, double d_m, double& slope) {
+  // limiting stiffness once the gears are solid (no wedge friction on this part)
+  const double over = d_m - k.slack_m - k.travel_m;
+  if (over <= 0.0) {
+    slope = 0.0;
+    return 0.0;
+  }
+  slope = k.limiting_stiffness_N_per_m;
+  return k.limiting_stiffness_N_per_m * over;
+}
+
+inline double Friction(const SideConstants& k, double speed_mps, double& slope) {
+  // Stribeck-like decay from the static to the kinetic value:
+  // mu(v) = mu_k + (mu_s - mu_k) exp(-|v| / v_s).
+  const double ex = std::exp(-speed_mps / k.stribeck_velocity_mps);
+  slope = -k.mu_drop * ex / k.stribeck_velocity_mps;
+  return k.mu_kinetic + k.mu_drop * ex;
+}
+
+inline double Weight(Smoothing smoothing, double v0, double q, double& slope) {
+  // Transitional characteristic of Fig. 4 of [Wu2014].
+  slope = 0.0;
+  if (smoothing == Smoothing::kImproved) {
+    // band [-v0, 0]: loading keeps full friction up to q = 0
+    if (q >= 0.0) return 1.0;
+    if (q <= -v0) return -1.0;
+    slope = 2.0 / v0;
+    return 1.0 + 2.0 * q / v0;
+  }
+  // band [-v0, v0]: linear through zero
+  if (q >= v0) return 1.0;
+  if (q <= -v0) return -1.0;
+  slope = 1.0 / v0;
+  return q / v0;
+}
+
+// Eq. (1) of [Wu2014] (or the table model) on the side k of the connection, the one
+// delta loads (p supplies the tables of the look-up-table model).
+inline ConnectionForce Connection(const SideConstants& k, DraftGearModel model, Smoothing smoothing, double v0,
+                                  const DraftGearParams& p, double delta, double delta_dot) {
+  ConnectionForce out;
+  const double s = delta >= 0.0 ? 1.0 : -1.0;
+  const double d = std::abs(delta);
+  if (d <= k.slack_m) return out;  // inside the slack: no force
+  const double q = s * delta_dot;    // loading velocity, > 0 when |delta| grows
+  double dw_dq = 0.0;
+  const double w = Weight(smoothing, v0, q, dw_dq);
+
+  if (model == DraftGearModel::kLookupTable) {
+    const GearSide& side = SideOf(p, delta);
+    const double u = d - side.slack_m;
+    double dL = 0.0, dU = 0.0;
+    const double L = TableForce(side.loading_table, side.limiting_stiffness_N_per_m, u, &dL);
+    const double U = TableForce(side.unloading_table, side.limiting_stiffness_N_per_m, u, &dU);
+    const double a = 0.5 * (1.0 + w), b = 0.5 * (1.0 - w);
+    out.F_N = s * (a * L + b * U);
+    out.dF_ddelta = a * dL + b * dU;
+    out.dF_dvelocity = 0.5 * (L - U) * dw_dq;
+    return out;
+  }
+
+  // Eq. (1) of [Wu2014]: F_c = F_s tan(theta) / (tan(theta) - mu w), w = +1 loading.
+  double dFs = 0.0, dFsolid = 0.0, dmu = 0.0;
+  const double Fs = Spring(k, d, dFs);
+  const double Fsolid = Solid(k, d, dFsolid);
+  const double speed = std::abs(delta_dot);
+  const double mu = Friction(k, speed, dmu);
+  const double tan_theta = k.tan_wedge_angle;
+  const double mu_w = mu * w;
+  const double denom = tan_theta - mu_w;
+  const double phi = tan_theta / denom;
+  const double sgn_v = delta_dot > 0.0 ? 1.0 : (delta_dot < 0.0 ? -1.0 : 0.0);
+  const double dmuw_dv = dmu * sgn_v * w + mu * dw_dq * s;
+  const double dphi_dv = tan_theta * dmuw_dv / (denom * denom);
+  out.F_N = s * (Fs * phi + Fsolid);
+  out.dF_ddelta = dFs * phi + dFsolid;
+  out.dF_dvelocity = s * Fs * dphi_dv;
+  return out;
+}
+
+}  // namespace
+
 double SpringForce(const GearSide& s, double d_m, double* slope) {
   // F_s of Eq. (1): slack, preload ramp, power-law spring; saturates at full travel.
-  const double u = d_m - s.slack_m;
-  const double e = s.engagement_m;
-  const double T = s.travel_m;
-  double F = 0.0, dF = 0.0;
-  if (u <= 0.0) {
-    F = 0.0;
-  } else if (u < e) {
-    dF = s.preload_N / e;
-    F = dF * u;
-  } else if (u < T) {
-    const double r = (u - e) / (T - e);
-    const double n = s.spring_exponent;
-    const double span = s.spring_force_full_N - s.preload_N;
-    const double rn1 = std::pow(r, n - 1.0);
-    F = s.preload_N + span * rn1 * r;
-    dF = span * n * rn1 / (T - e);
-  } else {
-    F = s.spring_force_full_N;
-  }
+  double dF = 0.0;
+  const double F = Spring(DeriveSide(s), d_m, dF);
   if (slope) *slope = dF;
   return F;
 }
 
 double SolidForce(const GearSide& s, double d_m, double* slope) {
-  const double over = d_m - s.slack_m - s.travel_m;
-  if (over <= 0.0) {
-    if (slope) *slope = 0.0;
-    return 0.0;
-  }
-  if (slope) *slope = s.limiting_stiffness_N_per_m;
-  return s.limiting_stiffness_N_per_m * over;
+  double dF = 0.0;
+  const double F = Solid(DeriveSide(s), d_m, dF);
+  if (slope) *slope = dF;
+  return F;
 }
 
 double StoredEnergy(const DraftGearParams& p, double delta_m) {
@@ -93,78 +221,44 @@ double StoredEnergy(const DraftGearParams& p, double delta_m) {
 
 double FrictionCoefficient(const GearSide& s, double speed_mps, double* slope) {
   // Stribeck-like decay from the static to the kinetic value.
-  const double ex = std::exp(-speed_mps / s.stribeck_velocity_mps);
-  if (slope) *slope = -(s.mu_static - s.mu_kinetic) * ex / s.stribeck_velocity_mps;
-  return s.mu_kinetic + (s.mu_static - s.mu_kinetic) * ex;
+  double dmu = 0.0;
+  const double mu = Friction(DeriveSide(s), speed_mps, dmu);
+  if (slope) *slope = dmu;
+  return mu;
 }
 
 double BranchWeight(Smoothing smoothing, double v0, double q, double* slope) {
   // Transitional characteristic of Fig. 4 of [Wu2014].
-  double w, dw = 0.0;
-  if (smoothing == Smoothing::kImproved) {
-    // band [-v0, 0]: loading keeps full friction up to q = 0
-    if (q >= 0.0) {
-      w = 1.0;
-    } else if (q <= -v0) {
-      w = -1.0;
-    } else {
-      w = 1.0 + 2.0 * q / v0;
-      dw = 2.0 / v0;
-    }
-  } else {
-    // band [-v0, v0]: linear through zero
-    if (q >= v0) {
-      w = 1.0;
-    } else if (q <= -v0) {
-      w = -1.0;
-    } else {
-      w = q / v0;
-      dw = 1.0 / v0;
-    }
-  }
+  double dw = 0.0;
+  const double w = Weight(smoothing, v0, q, dw);
   if (slope) *slope = dw;
   return w;
 }
 
 ConnectionForce EvaluateConnection(const DraftGearParams& p, double delta, double delta_dot) {
-  ConnectionForce out;
-  const GearSide& side = SideOf(p, delta);
-  const double s = delta >= 0.0 ? 1.0 : -1.0;
-  const double d = std::abs(delta);
-  if (d <= side.slack_m) return out;  // inside the slack: no force
-  const double q = s * delta_dot;       // loading velocity, > 0 when |delta| grows
-  double dw_dq = 0.0;
-  const double w = BranchWeight(p.smoothing, p.smoothing_velocity_mps, q, &dw_dq);
+  // Eq. (1) of [Wu2014] with the constants of the side delta loads
+  return Connection(DeriveSide(SideOf(p, delta)), p.model, p.smoothing, p.smoothing_velocity_mps, p, delta,
+                    delta_dot);
+}
 
-  if (p.model == DraftGearModel::kLookupTable) {
-    const double u = d - side.slack_m;
-    double dL = 0.0, dU = 0.0;
-    const double L = TableForce(side.loading_table, side.limiting_stiffness_N_per_m, u, &dL);
-    const double U = TableForce(side.unloading_table, side.limiting_stiffness_N_per_m, u, &dU);
-    const double a = 0.5 * (1.0 + w), b = 0.5 * (1.0 - w);
-    out.F_N = s * (a * L + b * U);
-    out.dF_ddelta = a * dL + b * dU;
-    out.dF_dvelocity = 0.5 * (L - U) * dw_dq;
-    return out;
+ConnectionForce EvaluateConnection(const ConnectionConstants& c, const DraftGearParams& p, double delta,
+                                   double delta_dot) {
+  // Eq. (1) of [Wu2014] with precomputed constants
+  return Connection(delta >= 0.0 ? c.draft : c.buff, c.model, c.smoothing, c.smoothing_velocity_mps, p, delta,
+                    delta_dot);
+}
+
+void EvaluateConnections(const ConnectionConstants* c, const DraftGearParams* p, std::size_t nc, const double* delta,
+                         const double* delta_dot, double* F, double* dF_ddelta, double* dF_dvelocity) {
+  // Eq. (1) of [Wu2014] for every connection
+  for (std::size_t i = 0; i < nc; ++i) {
+    const ConnectionConstants& ci = c[i];
+    const ConnectionForce f = Connection(delta[i] >= 0.0 ? ci.draft : ci.buff, ci.model, ci.smoothing,
+                                         ci.smoothing_velocity_mps, p[i], delta[i], delta_dot[i]);
+    F[i] = f.F_N;
+    if (dF_ddelta) dF_ddelta[i] = f.dF_ddelta;
+    if (dF_dvelocity) dF_dvelocity[i] = f.dF_dvelocity;
   }
-
-  // Eq. (1) of [Wu2014]: F_c = F_s tan(theta) / (tan(theta) - mu w), w = +1 loading.
-  double dFs = 0.0, dFsolid = 0.0, dmu = 0.0;
-  const double Fs = SpringForce(side, d, &dFs);
-  const double Fsolid = SolidForce(side, d, &dFsolid);
-  const double speed = std::abs(delta_dot);
-  const double mu = FrictionCoefficient(side, speed, &dmu);
-  const double tan_theta = side.tan_wedge_angle;
-  const double mu_w = mu * w;
-  const double denom = tan_theta - mu_w;
-  const double phi = tan_theta / denom;
-  const double sgn_v = delta_dot > 0.0 ? 1.0 : (delta_dot < 0.0 ? -1.0 : 0.0);
-  const double dmuw_dv = dmu * sgn_v * w + mu * dw_dq * s;
-  const double dphi_dv = tan_theta * dmuw_dv / (denom * denom);
-  out.F_N = s * (Fs * phi + Fsolid);
-  out.dF_ddelta = dFs * phi + dFsolid;
-  out.dF_dvelocity = s * Fs * dphi_dv;
-  return out;
 }
 
 namespace {

@@ -23,6 +23,7 @@
 // integral of the spring force, and the analytic Jacobian matches finite differences.
 #pragma once
 
+#include <cstddef>
 #include <string>
 
 #include "engine/piecewise_linear.h"
@@ -74,6 +75,40 @@ struct ConnectionForce {
   double dF_dvelocity = 0.0;  // N s/m (may be negative through the Stribeck decay)
 };
 
+// Constants of one side of a connection derived from its GearSide (DeriveConnection):
+// what the wedge-spring force evaluation reads, with the differences it needs
+// precomputed, in one compact record (the GearSide itself also carries the tables).
+// The evaluation does the same floating-point operations as with the GearSide, so
+// its results are bit-identical.
+struct SideConstants {
+  double slack_m = 0.0;
+  double engagement_m = 0.0;
+  double travel_m = 0.0;                 // T
+  double preload_N = 0.0;
+  double ramp_slope_N_per_m = 0.0;       // preload / engagement
+  double span_N = 0.0;                   // F_full - F_pre
+  double spring_travel_m = 0.0;          // T - engagement
+  double spring_exponent = 2.0;          // n
+  double spring_exponent_m1 = 1.0;       // n - 1
+  int exponent_kind = 0;                 // n == 1 or 2 (r^(n-1) exact without pow); 0: any n
+  double spring_force_full_N = 0.0;
+  double limiting_stiffness_N_per_m = 0.0;
+  double tan_wedge_angle = 0.0;
+  double mu_kinetic = 0.0;
+  double mu_drop = 0.0;                  // mu_s - mu_k
+  double stribeck_velocity_mps = 0.0;    // v_s
+};
+
+struct ConnectionConstants {
+  SideConstants draft, buff;
+  DraftGearModel model = DraftGearModel::kWedgeSpring;
+  Smoothing smoothing = Smoothing::kImproved;
+  double smoothing_velocity_mps = 0.01;  // v0
+};
+
+SideConstants DeriveSide(const GearSide& s);
+ConnectionConstants DeriveConnection(const DraftGearParams& p);
+
 // Spring force magnitude F_s (without friction, without the solid part) at a
 // deflection magnitude d >= 0 measured from the neutral position; and its slope.
 double SpringForce(const GearSide& s, double d_m, double* slope = nullptr);
@@ -91,6 +126,18 @@ double BranchWeight(Smoothing smoothing, double v0, double q_mps, double* slope 
 // Eq. (1) of [Wu2014] (or the table model): force of a connection at deflection
 // delta and deflection rate delta_dot, with partial derivatives.
 ConnectionForce EvaluateConnection(const DraftGearParams& p, double delta_m, double delta_dot_mps);
+
+// The same with the derived constants c = DeriveConnection(p) (p is read only by the
+// look-up-table model).
+ConnectionForce EvaluateConnection(const ConnectionConstants& c, const DraftGearParams& p, double delta_m,
+                                   double delta_dot_mps);
+
+// Every connection of a train at once: c, p, delta, delta_dot hold nc entries;
+// writes F (N) and, when dF_ddelta / dF_dvelocity are not null, the partial
+// derivatives (unclamped).
+void EvaluateConnections(const ConnectionConstants* c, const DraftGearParams* p, std::size_t nc,
+                         const double* delta_m, const double* delta_dot_mps, double* F_N, double* dF_ddelta,
+                         double* dF_dvelocity);
 
 // Returns "" when the parameters are usable, otherwise what is wrong (names the field).
 std::string ValidateDraftGear(const DraftGearParams& p);
