@@ -17,6 +17,8 @@ Route::Route(std::vector<RoutePoint> points) {
     const double ds = d->points[i + 1].position_m - d->points[i].position_m;
     d->grade[i] = ds > 0.0 ? (d->points[i + 1].elevation_m - d->points[i].elevation_m) / ds : 0.0;
   }
+  d->track.resize(d->points.size());
+  for (std::size_t i = 0; i < d->points.size(); ++i) d->track[i] = Track{d->grade[i], d->points[i].curve_radius_m};
   d_ = std::move(d);
 }
 
@@ -28,7 +30,7 @@ std::size_t Route::Segment(double s) const {
   return std::min(i, d_->points.size() - 1);
 }
 
-std::size_t Route::Segment(double s, std::size_t& hint) const {
+std::size_t Route::SegmentNear(double s, std::size_t& hint) const {
   std::size_t i = std::min(hint, d_->points.size() - 1);
   // walk a few rows from the hint, else fall back to bisection
   for (int k = 0; k < 4; ++k) {

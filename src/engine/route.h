@@ -40,8 +40,24 @@ class Route {
   double MinSpeedLimit(double a_m, double b_m) const;
   // Index of the segment [p_i, p_{i+1}) containing s.
   std::size_t Segment(double s_m) const;
-  // The same, walking from a previous answer (O(1) for a vehicle moving along).
-  std::size_t Segment(double s_m, std::size_t& hint) const;
+  // The same, walking from a previous answer (O(1) for a vehicle moving along; the
+  // common case, s still in the hinted segment, is inline).
+  std::size_t Segment(double s_m, std::size_t& hint) const {
+    const std::vector<RoutePoint>& p = d_->points;
+    const std::size_t i = hint;
+    if (i + 1 < p.size() && s_m >= p[i].position_m && s_m < p[i + 1].position_m) return i;
+    return SegmentNear(s_m, hint);
+  }
+  // Grade and curve radius at s (GradeIn and CurveRadiusIn of one segment lookup), for
+  // the force evaluation.
+  struct Track {
+    double grade = 0.0;
+    double curve_radius_m = 0.0;
+  };
+  Track TrackAt(double s_m, std::size_t& hint) const {
+    const std::size_t seg = Segment(s_m, hint);
+    return s_m < start_m() || s_m >= end_m() ? Track{} : d_->track[seg];
+  }
   // Segment queries (for use with Segment(s, hint)); beyond the route ends the
   // track is level and tangent.
   double GradeIn(std::size_t seg, double s_m) const {
@@ -59,7 +75,9 @@ class Route {
   struct Data {
     std::vector<RoutePoint> points;
     std::vector<double> grade;  // per segment
+    std::vector<Track> track;   // per segment: grade and curvature
   };
+  std::size_t SegmentNear(double s_m, std::size_t& hint) const;
   std::shared_ptr<const Data> d_;
 };
 
