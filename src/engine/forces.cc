@@ -23,6 +23,14 @@ double CurvingResistance(double mass_kg, double radius_m) {
 
 double GravityForce(double mass_kg, double grade) { return -mass_kg * units::kGravity_mps2 * grade; }
 
+ResistanceConstants DeriveResistance(const DavisCoefficients& d, double mass_kg) {
+  ResistanceConstants k;
+  k.mass_kg = mass_kg;
+  k.minus_weight_N = -mass_kg * units::kGravity_mps2;  // as in GravityForce
+  k.davis = d;
+  return k;
+}
+
 double EnvelopeForce(const ForceEnvelope& e, double speed_mps) {
   const double v = std::abs(speed_mps);
   double F;

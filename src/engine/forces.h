@@ -5,6 +5,7 @@
 #include <string>
 
 #include "engine/piecewise_linear.h"
+#include "engine/units.h"
 
 namespace haulsim {
 
@@ -25,6 +26,30 @@ double CurvingResistance(double mass_kg, double radius_m);
 // Gravity component along the track (N, + pushing forward): -m g * grade, grade = dz/ds
 // (small-angle form used by railway practice; consistent with potential m g z).
 double GravityForce(double mass_kg, double grade);
+
+// The same three forces inline, with the per-vehicle constants (DeriveResistance,
+// built once per model) in one record. The operations are those of the functions
+// above, so the results are bit-identical.
+struct ResistanceConstants {
+  double mass_kg = 0.0;
+  double minus_weight_N = 0.0;  // -m g
+  DavisCoefficients davis;
+};
+ResistanceConstants DeriveResistance(const DavisCoefficients& d, double mass_kg);
+// Davis formula in N/kN with v in km/h (Chinese freight practice).
+inline double PropulsionResistance(const ResistanceConstants& k, double speed_mps) {
+  const double v = units::MpsToKmh(speed_mps < 0.0 ? -speed_mps : speed_mps);
+  const DavisCoefficients& d = k.davis;
+  const double w0 = d.a_N_per_kN + d.b_N_per_kN_per_kmh * v + d.c_N_per_kN_per_kmh2 * v * v;
+  return units::NPerKnToRatio(w0) * k.mass_kg * units::kGravity_mps2;
+}
+// w_r = 600 / R N/kN (R in m; R <= 0 is tangent).
+inline double CurvingResistance(const ResistanceConstants& k, double radius_m) {
+  if (!(radius_m > 0.0)) return 0.0;
+  return units::NPerKnToRatio(600.0 / radius_m) * k.mass_kg * units::kGravity_mps2;
+}
+// -m g * grade (small-angle form).
+inline double GravityForce(const ResistanceConstants& k, double grade) { return k.minus_weight_N * grade; }
 
 // Traction or dynamic-brake envelope at full notch: a constant force up to the speed
 // where force x speed reaches the power limit, then constant power; or a table of
