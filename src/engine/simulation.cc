@@ -67,34 +67,43 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
   const bool air = m.air_brake.enabled;
   const std::size_t n = m.n_vehicles();
   const std::size_t nc = m.n_connections();
+  const double* spacing = m.spacing_m.data();
+  double* delta = ws.delta_m.data();
+  double* rate = ws.delta_rate_mps.data();
+  double* coupler = ws.coupler_N.data();
+  double* K = ws.K_N_per_m.data();
+  double* C = ws.C_Ns_per_m.data();
   PowerTerms p;
   // connections: Eq. (1), delta_i = x_i - x_{i+1} - spacing_i, +F pulls i back and i+1 forward
   for (std::size_t i = 0; i < nc; ++i) {
-    const double delta = x[i] - x[i + 1] - m.spacing_m[i];
-    const double rate = v[i] - v[i + 1];
-    const ConnectionForce f = EvaluateConnection(m.connections[i], delta, rate);
-    ws.delta_m[i] = delta;
-    ws.delta_rate_mps[i] = rate;
-    ws.coupler_N[i] = f.F_N;
-    if (jacobian) {
-      ws.K_N_per_m[i] = std::max(f.dF_ddelta, 0.0);
-      ws.C_Ns_per_m[i] = std::max(f.dF_dvelocity, 0.0);
+    delta[i] = x[i] - x[i + 1] - spacing[i];
+    rate[i] = v[i] - v[i + 1];
+  }
+  EvaluateConnections(m.connection_constants.data(), m.connections.data(), nc, delta, rate, coupler,
+                      jacobian ? K : nullptr, jacobian ? C : nullptr);
+  if (jacobian) {
+    for (std::size_t i = 0; i < nc; ++i) {
+      K[i] = std::max(K[i], 0.0);
+      C[i] = std::max(C[i], 0.0);
     }
-    const double pw = f.F_N * rate;
+  }
+  for (std::size_t i = 0; i < nc; ++i) {
+    const double pw = coupler[i] * rate[i];
     p.gear += pw;
     if (pw > 0.0) p.gear_loading += pw;
   }
   for (std::size_t i = 0; i < n; ++i) {
-    const double mass = m.mass_kg[i];
+    const VehicleConstants& k = m.vehicle_constants[i];
     const double vi = v[i];
     const double speed = std::abs(vi);
     // couplers and gravity
-    double drive = (i > 0 ? ws.coupler_N[i - 1] : 0.0) - (i < nc ? ws.coupler_N[i] : 0.0);
-    const std::size_t seg = m.route.Segment(x[i], ws.route_hint[i]);
-    drive += GravityForce(mass, m.route.GradeIn(seg, x[i]));
+    double drive = (i > 0 ? coupler[i - 1] : 0.0) - (i < nc ? coupler[i] : 0.0);
+    const Route::Track track = m.route.TrackAt(x[i], ws.route_hint[i]);
+    drive += GravityForce(k.resistance, track.grade);
     // traction and dynamic brake (forward travel is +x; DB opposes motion)
     const int l = m.loco_index[i];
     if (l >= 0) {
+      const double mass = m.mass_kg[i];
       const LocomotiveParams& lp = m.locos[l];
       const double Ft = TractiveForce(lp, mass, c.traction, vi);
       const double Fdb = DynamicBrakeForce(lp, mass, c.dynamic_brake, vi);
@@ -111,14 +120,13 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
       if (l >= 0) p_cyl = std::max(p_cyl, PhasePressure(m.air_brake.curves, s.brake.independent[i], t));
     }
     ws.brake_pressure_Pa[i] = p_cyl;
-    const double Fab = BrakeForce(m.rigging[i], p_cyl, vi);
+    const double Fab = p_cyl > 0.0 ? BrakeForce(m.rigging[i], p_cyl, vi) : 0.0;
     // resistances and brakes oppose motion; at rest they hold up to the starting
     // resistance plus the brake force
-    const double radius = m.route.CurveRadiusIn(seg, x[i]);
-    const double Rp = PropulsionResistance(m.davis[i], mass, vi);
-    const double Rc = CurvingResistance(mass, radius);
+    const double Rp = PropulsionResistance(k.resistance, vi);
+    const double Rc = CurvingResistance(k.resistance, track.curve_radius_m);
     ws.drive_N[i] = drive;
-    ws.hold_N[i] = m.starting_resistance_ratio[i] * mass * units::kGravity_mps2 + Rc + Fab;
+    ws.hold_N[i] = k.hold_N + Rc + Fab;
     double F;
     if (stuck[i]) {
       F = 0.0;
@@ -130,7 +138,7 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
       p.air_brake += Fab * speed;
     }
     ws.force_N[i] = F;
-    ws.accel_mps2[i] = F / m.inertia_kg[i];
+    ws.accel_mps2[i] = F / k.inertia_kg;
   }
   ws.power = p;
 }

@@ -4,6 +4,8 @@
 #include <numeric>
 #include <sstream>
 
+#include "engine/units.h"
+
 namespace haulsim {
 
 const char* SchemeName(IntegrationScheme s) {
@@ -59,6 +61,7 @@ void DeriveArrays(TrainModel& m) {
   m.starting_resistance_ratio.resize(n);
   m.davis.resize(n);
   m.rigging.resize(n);
+  m.vehicle_constants.resize(n);
   m.loco_index.assign(n, -1);
   m.locos.clear();
   m.loco_vehicle.clear();
@@ -70,6 +73,10 @@ void DeriveArrays(TrainModel& m) {
     m.rigging[i] = vt.brake;
     m.starting_resistance_ratio[i] = vt.starting_resistance_ratio;
     m.davis[i] = vt.davis;
+    VehicleConstants& k = m.vehicle_constants[i];
+    k.resistance = DeriveResistance(vt.davis, vt.mass_kg);
+    k.hold_N = vt.starting_resistance_ratio * vt.mass_kg * units::kGravity_mps2;
+    k.inertia_kg = m.inertia_kg[i];
     if (vt.kind == VehicleKind::kLocomotive) {
       m.loco_index[i] = static_cast<int>(m.locos.size());
       m.locos.push_back(vt.loco);
@@ -79,6 +86,8 @@ void DeriveArrays(TrainModel& m) {
   m.spacing_m.resize(n > 0 ? n - 1 : 0);
   for (std::size_t i = 0; i + 1 < n; ++i) m.spacing_m[i] = 0.5 * (m.length_m[i] + m.length_m[i + 1]);
   m.brake_position_m = BrakePipePositions(m.length_m);
+  m.connection_constants.resize(m.connections.size());
+  for (std::size_t i = 0; i < m.connections.size(); ++i) m.connection_constants[i] = DeriveConnection(m.connections[i]);
 }
 
 namespace {
@@ -125,6 +134,19 @@ std::string CheckVehicle(const VehicleType& t) {
   return os.str();
 }
 
+// The connection constants were derived from this record (the values they copy agree).
+bool SameRecord(const ConnectionConstants& c, const DraftGearParams& p) {
+  auto same = [](const SideConstants& k, const GearSide& s) {
+    return k.slack_m == s.slack_m && k.engagement_m == s.engagement_m && k.travel_m == s.travel_m &&
+           k.preload_N == s.preload_N && k.spring_force_full_N == s.spring_force_full_N &&
+           k.spring_exponent == s.spring_exponent && k.limiting_stiffness_N_per_m == s.limiting_stiffness_N_per_m &&
+           k.tan_wedge_angle == s.tan_wedge_angle && k.mu_kinetic == s.mu_kinetic &&
+           k.mu_drop == s.mu_static - s.mu_kinetic && k.stribeck_velocity_mps == s.stribeck_velocity_mps;
+  };
+  return c.model == p.model && c.smoothing == p.smoothing && c.smoothing_velocity_mps == p.smoothing_velocity_mps &&
+         same(c.draft, p.draft) && same(c.buff, p.buff);
+}
+
 }  // namespace
 
 void Validate(const TrainModel& m) {
@@ -136,13 +158,16 @@ void Validate(const TrainModel& m) {
     throw ModelError("connections", "expected one connection per pair of adjacent vehicles");
   if (m.spacing_m.size() != m.connections.size())
     throw ModelError("connections", "spacing does not match the connections (DeriveArrays not run?)");
+  if (m.connection_constants.size() != m.connections.size() || m.vehicle_constants.size() != n)
+    throw ModelError("connections", "the derived constants do not match the records (DeriveArrays not run?)");
   // the library types, then every vehicle as the engine reads it
   for (const VehicleType& t : m.types)
     if (const std::string e = CheckVehicle(t); !e.empty()) throw ModelError("vehicle type " + t.name, e);
   for (std::size_t i = 0; i < n; ++i) {
     if (const std::string e = CheckVehicle(m.vehicles[i]); !e.empty()) throw ModelError(VehicleName(m, i), e);
     if (!(m.mass_kg[i] == m.vehicles[i].mass_kg && m.length_m[i] == m.vehicles[i].length_m &&
-          m.inertia_kg[i] >= m.mass_kg[i]))
+          m.inertia_kg[i] >= m.mass_kg[i] &&
+          m.vehicle_constants[i].resistance.mass_kg == m.vehicles[i].mass_kg))
       throw ModelError(VehicleName(m, i), "the derived arrays do not match the vehicle record (DeriveArrays not run?)");
   }
   for (std::size_t g = 0; g < m.gears.size(); ++g) {
@@ -152,6 +177,8 @@ void Validate(const TrainModel& m) {
   for (std::size_t i = 0; i < m.connections.size(); ++i) {
     const std::string e = ValidateDraftGear(m.connections[i]);
     if (!e.empty()) throw ModelError(ConnectionName(m, i), e);
+    if (!SameRecord(m.connection_constants[i], m.connections[i]))
+      throw ModelError(ConnectionName(m, i), "the derived constants do not match the record (DeriveArrays not run?)");
   }
   if (const std::string ab = ValidateAirBrake(m.air_brake, n); !ab.empty()) throw ModelError("air brake", ab);
   if (m.driving.mode == DrivingMode::kSchedule) {

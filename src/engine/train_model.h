@@ -91,6 +91,14 @@ struct InitialConditions {
   CouplerStart couplers = CouplerStart::kNeutral;
 };
 
+// Per-vehicle constants of the force evaluation, derived from `vehicles` (one compact
+// record per vehicle, so the right-hand side reads no VehicleType).
+struct VehicleConstants {
+  ResistanceConstants resistance;    // mass, -m g, Davis coefficients
+  double hold_N = 0.0;               // starting resistance: ratio * m g
+  double inertia_kg = 0.0;           // m (1 + rotating fraction)
+};
+
 // The model is built in two layers. The records (`types`, `gears` and the per-element
 // copies `vehicles` and `connections`) hold every parameter as set; the arrays below
 // them are what the integrator reads, derived from the records by DeriveArrays. A
@@ -106,7 +114,8 @@ struct TrainModel {
   std::vector<std::uint16_t> type_index;
   std::vector<VehicleType> vehicles;
   // Per connection (n - 1): connection i joins vehicle i and i + 1; its gear in the
-  // library and its own parameters (read by the integrator directly).
+  // library and its own parameters (the force evaluation reads their derived
+  // constants, connection_constants, and the tables of look-up-table gears).
   std::vector<std::uint16_t> gear_index;
   std::vector<DraftGearParams> connections;
 
@@ -119,6 +128,9 @@ struct TrainModel {
   std::vector<int> loco_index;      // -1 for wagons, else index into locos
   std::vector<LocomotiveParams> locos;
   std::vector<int> loco_vehicle;    // vehicle index of each loco
+  std::vector<VehicleConstants> vehicle_constants;
+  // Derived per-connection constants (DeriveConnection of each of `connections`).
+  std::vector<ConnectionConstants> connection_constants;
   // Distance between the centres of vehicles i and i+1 at zero deflection.
   std::vector<double> spacing_m;
   // Air brake: rigging per vehicle, and s_i of Eq. (3) (lead front to vehicle centre).
@@ -159,7 +171,8 @@ TrainModel AssembleTrain(const std::vector<VehicleType>& types, const std::vecto
                          const std::vector<DraftGearParams>& connections, Route route);
 
 // Recomputes the derived arrays (mass, inertia, lengths, spacing, brake-pipe
-// positions, resistances, rigging, locomotives) from `vehicles`.
+// positions, resistances, rigging, locomotives) from `vehicles`, and the connection
+// constants from `connections`.
 void DeriveArrays(TrainModel& m);
 
 // Checks what the engine reads, per vehicle and per connection, in model terms
