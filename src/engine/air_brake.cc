@@ -42,12 +42,6 @@ double PhasePressure(const AirBrakeCurves& c, const BrakePhase& ph, double t) {
   return std::clamp(p, std::min(ph.p0, ph.target), std::max(ph.p0, ph.target));
 }
 
-double CylinderPressure(const AirBrakeCurves& c, const CylinderState& cyl, double t) {
-  for (int i = cyl.count - 1; i >= 0; --i)
-    if (t >= cyl.phases[i].t0) return PhasePressure(c, cyl.phases[i], t);
-  return cyl.count > 0 ? cyl.phases[0].p0 : 0.0;
-}
-
 std::vector<double> BrakePipePositions(const std::vector<double>& length_m) {
   std::vector<double> s(length_m.size());
   double front = 0.0;

@@ -144,8 +144,13 @@ struct AirBrakeState {
 
 // Pressure of a phase at time t (>= t0), Eq. (6) and its emergency and release forms.
 double PhasePressure(const AirBrakeCurves& c, const BrakePhase& ph, double t);
-// Pressure in a cylinder at time t (0 before any command).
-double CylinderPressure(const AirBrakeCurves& c, const CylinderState& cyl, double t);
+// Pressure in a cylinder at time t (0 before any command): the phase in force at t
+// (inline: the force evaluation asks it of every vehicle, mostly of empty cylinders).
+inline double CylinderPressure(const AirBrakeCurves& c, const CylinderState& cyl, double t) {
+  for (int i = cyl.count - 1; i >= 0; --i)
+    if (t >= cyl.phases[i].t0) return PhasePressure(c, cyl.phases[i], t);
+  return cyl.count > 0 ? cyl.phases[0].p0 : 0.0;
+}
 
 // Distances along the train from the lead's front to each vehicle's centre (s_i).
 std::vector<double> BrakePipePositions(const std::vector<double>& length_m);

@@ -251,10 +251,18 @@ ConnectionForce EvaluateConnection(const ConnectionConstants& c, const DraftGear
 void EvaluateConnections(const ConnectionConstants* c, const DraftGearParams* p, std::size_t nc, const double* delta,
                          const double* delta_dot, double* F, double* dF_ddelta, double* dF_dvelocity) {
   // Eq. (1) of [Wu2014] for every connection
-  for (std::size_t i = 0; i < nc; ++i) {
+  auto one = [&](std::size_t i) {
     const ConnectionConstants& ci = c[i];
-    const ConnectionForce f = Connection(delta[i] >= 0.0 ? ci.draft : ci.buff, ci.model, ci.smoothing,
-                                         ci.smoothing_velocity_mps, p[i], delta[i], delta_dot[i]);
+    return Connection(delta[i] >= 0.0 ? ci.draft : ci.buff, ci.model, ci.smoothing, ci.smoothing_velocity_mps, p[i],
+                      delta[i], delta_dot[i]);
+  };
+  if (!dF_ddelta && !dF_dvelocity) {
+    // forces only: the compiler drops the derivative arithmetic (F is the same)
+    for (std::size_t i = 0; i < nc; ++i) F[i] = one(i).F_N;
+    return;
+  }
+  for (std::size_t i = 0; i < nc; ++i) {
+    const ConnectionForce f = one(i);
     F[i] = f.F_N;
     if (dF_ddelta) dF_ddelta[i] = f.dF_ddelta;
     if (dF_dvelocity) dF_dvelocity[i] = f.dF_dvelocity;

@@ -92,18 +92,29 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
     p.gear += pw;
     if (pw > 0.0) p.gear_loading += pw;
   }
+  const VehicleConstants* vc = m.vehicle_constants.data();
+  const int* loco_index = m.loco_index.data();
+  const CylinderState* cylinders = s.brake.cylinders.data();
+  const BrakePhase* independent = s.brake.independent.data();
+  const BrakeRigging* rigging = m.rigging.data();
+  std::size_t* route_hint = ws.route_hint.data();
+  double* drive_N = ws.drive_N.data();
+  double* hold_N = ws.hold_N.data();
+  double* brake_pressure = ws.brake_pressure_Pa.data();
+  double* force = ws.force_N.data();
+  double* accel = ws.accel_mps2.data();
   for (std::size_t i = 0; i < n; ++i) {
-    const VehicleConstants& k = m.vehicle_constants[i];
+    const VehicleConstants& k = vc[i];
     const double vi = v[i];
     const double speed = std::abs(vi);
     // couplers and gravity
     double drive = (i > 0 ? coupler[i - 1] : 0.0) - (i < nc ? coupler[i] : 0.0);
-    const Route::Track track = m.route.TrackAt(x[i], ws.route_hint[i]);
+    const Route::Track track = m.route.TrackAt(x[i], route_hint[i]);
     drive += GravityForce(k.resistance, track.grade);
     // traction and dynamic brake (forward travel is +x; DB opposes motion)
-    const int l = m.loco_index[i];
+    const int l = loco_index[i];
     if (l >= 0) {
-      const double mass = m.mass_kg[i];
+      const double mass = k.resistance.mass_kg;
       const LocomotiveParams& lp = m.locos[l];
       const double Ft = TractiveForce(lp, mass, c.traction, vi);
       const double Fdb = DynamicBrakeForce(lp, mass, c.dynamic_brake, vi);
@@ -116,17 +127,17 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
     // take the larger of the automatic and the independent brake
     double p_cyl = 0.0;
     if (air) {
-      p_cyl = CylinderPressure(m.air_brake.curves, s.brake.cylinders[i], t);
-      if (l >= 0) p_cyl = std::max(p_cyl, PhasePressure(m.air_brake.curves, s.brake.independent[i], t));
+      p_cyl = CylinderPressure(m.air_brake.curves, cylinders[i], t);
+      if (l >= 0) p_cyl = std::max(p_cyl, PhasePressure(m.air_brake.curves, independent[i], t));
     }
-    ws.brake_pressure_Pa[i] = p_cyl;
-    const double Fab = p_cyl > 0.0 ? BrakeForce(m.rigging[i], p_cyl, vi) : 0.0;
+    brake_pressure[i] = p_cyl;
+    const double Fab = p_cyl > 0.0 ? BrakeForce(rigging[i], p_cyl, vi) : 0.0;
     // resistances and brakes oppose motion; at rest they hold up to the starting
     // resistance plus the brake force
     const double Rp = PropulsionResistance(k.resistance, vi);
     const double Rc = CurvingResistance(k.resistance, track.curve_radius_m);
-    ws.drive_N[i] = drive;
-    ws.hold_N[i] = k.hold_N + Rc + Fab;
+    drive_N[i] = drive;
+    hold_N[i] = k.hold_N + Rc + Fab;
     double F;
     if (stuck[i]) {
       F = 0.0;
@@ -137,8 +148,8 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
       p.curving += Rc * speed;
       p.air_brake += Fab * speed;
     }
-    ws.force_N[i] = F;
-    ws.accel_mps2[i] = F / k.inertia_kg;
+    force[i] = F;
+    accel[i] = F / k.inertia_kg;
   }
   ws.power = p;
 }

@@ -126,6 +126,7 @@ TEST_F(PlanTest, PerElementValuesEqualTheHandWrittenScenario) {
     // a whole scenario, so compare on a model whose connection 1 equals connection 0
     TrainModel same = m;
     same.connections[1] = same.connections[0];
+    DeriveArrays(same);  // a record set by hand takes effect after DeriveArrays
     const io::Scenario hand = io::LoadScenarioText(HandWritten(same), dir_ + "/hand.toml");
     ASSERT_EQ(hand.model.n_vehicles(), 3u);
     for (std::size_t i = 0; i < 3; ++i) {
