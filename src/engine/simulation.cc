@@ -149,7 +149,7 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
       p.air_brake += Fab * speed;
     }
     force[i] = F;
-    accel[i] = F / k.inertia_kg;
+    accel[i] = F * k.inv_inertia_per_kg;
   }
   ws.power = p;
 }

@@ -76,7 +76,7 @@ void DeriveArrays(TrainModel& m) {
     VehicleConstants& k = m.vehicle_constants[i];
     k.resistance = DeriveResistance(vt.davis, vt.mass_kg);
     k.hold_N = vt.starting_resistance_ratio * vt.mass_kg * units::kGravity_mps2;
-    k.inertia_kg = m.inertia_kg[i];
+    k.inv_inertia_per_kg = 1.0 / m.inertia_kg[i];
     if (vt.kind == VehicleKind::kLocomotive) {
       m.loco_index[i] = static_cast<int>(m.locos.size());
       m.locos.push_back(vt.loco);

@@ -96,7 +96,7 @@ struct InitialConditions {
 struct VehicleConstants {
   ResistanceConstants resistance;    // mass, -m g, Davis coefficients
   double hold_N = 0.0;               // starting resistance: ratio * m g
-  double inertia_kg = 0.0;           // m (1 + rotating fraction)
+  double inv_inertia_per_kg = 0.0;   // 1 / (m (1 + rotating fraction)), for the acceleration output
 };
 
 // The model is built in two layers. The records (`types`, `gears` and the per-element
