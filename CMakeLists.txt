@@ -12,6 +12,11 @@ option(HAULSIM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(HAULSIM_BUILD_BENCHMARKS "Build bench/ programs" ON)
 option(HAULSIM_WITH_MPI "Build the MPI sweep runner (Open MPI from Debian)" OFF)
 option(HAULSIM_SANITIZE "Build with address+undefined sanitizers" OFF)
+# The engine for the CPU it is built on (-march=native); -ffp-contract=off keeps the
+# results bit-identical to a portable build (no fused multiply-adds). Off by default:
+# no measurable gain on the 112-vehicle RHS, and valgrind (callgrind instruction
+# counts) stops at AVX-512 instructions.
+option(HAULSIM_NATIVE "Build the engine with -march=native" OFF)
 
 # Warnings are per target (no global flags); this helper keeps them uniform.
 function(haulsim_warnings target)
