@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 #include <sstream>
 
 namespace haulsim {
@@ -58,6 +59,11 @@ ConnectionConstants DeriveConnection(const DraftGearParams& p) {
   c.model = p.model;
   c.smoothing = p.smoothing;
   c.smoothing_velocity_mps = p.smoothing_velocity_mps;
+  for (auto [k, side, sign] : {std::tuple{&c.draft, &p.draft, 1.0}, std::tuple{&c.buff, &p.buff, -1.0}}) {
+    if (p.model == DraftGearModel::kLookupTable && !side->loading_table.empty() && !side->unloading_table.empty())
+      k->table_end_m = std::min(side->loading_table.x().back(), side->unloading_table.x().back());
+    k->engagement_bound_N_per_m = StiffnessBound(p, sign * (side->slack_m + 0.5 * side->engagement_m));
+  }
   return c;
 }
 
@@ -218,17 +224,6 @@ double StoredEnergy(const DraftGearParams& p, double delta_m) {
   double E = ramp + s.preload_N * (uu - e) + span * (T - e) * std::pow(r, n + 1.0) / (n + 1.0);
   if (u > T) E += s.spring_force_full_N * (u - T) + solid;
   return E;
-}
-
-int GearRegion(const DraftGearParams& p, double delta_m) {
-  const GearSide& s = SideOf(p, delta_m);
-  const int sign = delta_m >= 0.0 ? 1 : -1;
-  const double u = std::abs(delta_m) - s.slack_m;
-  if (u <= 0.0) return 0;
-  if (p.model == DraftGearModel::kLookupTable)
-    return sign * (u > std::min(s.loading_table.x().back(), s.unloading_table.x().back()) ? 3 : 2);
-  if (u < s.engagement_m) return sign;
-  return sign * (u < s.travel_m ? 2 : 3);
 }
 
 double StiffnessBound(const DraftGearParams& p, double delta_m) {

@@ -97,6 +97,9 @@ struct SideConstants {
   double mu_kinetic = 0.0;
   double mu_drop = 0.0;                  // mu_s - mu_k
   double stribeck_velocity_mps = 0.0;    // v_s
+  // for the step's error control (GearRegion, StiffnessBound)
+  double table_end_m = 0.0;              // look-up table: travel where the shorter table ends
+  double engagement_bound_N_per_m = 0.0; // StiffnessBound halfway up the engagement
 };
 
 struct ConnectionConstants {
@@ -126,8 +129,18 @@ double BranchWeight(Smoothing smoothing, double v0, double q_mps, double* slope 
 // Region of the characteristic that deflection delta lies in, signed by the side
 // (+ draft, - buff): 0 inside the slack, 1 on the preload ramp, 2 on the spring (or
 // the table), 3 solid. The force is smooth within a region; at the boundaries its
-// slope jumps.
-int GearRegion(const DraftGearParams& p, double delta_m);
+// slope jumps. On the derived constants (DeriveConnection), inline: the step's error
+// control asks it of every connection.
+inline int GearRegion(const ConnectionConstants& c, double delta_m) {
+  const bool draft = delta_m >= 0.0;
+  const SideConstants& s = draft ? c.draft : c.buff;
+  const int sign = draft ? 1 : -1;
+  const double u = (draft ? delta_m : -delta_m) - s.slack_m;
+  if (u <= 0.0) return 0;
+  if (c.model == DraftGearModel::kLookupTable) return sign * (u > s.table_end_m ? 3 : 2);
+  if (u < s.engagement_m) return sign;
+  return sign * (u < s.travel_m ? 2 : 3);
+}
 // Largest slope dF/d(delta) of the connection at deflection delta over every branch
 // (loading to unloading): for the wedge-spring model the spring slope times the
 // loading factor tan(theta) / (tan(theta) - mu_max), plus the solid stiffness.

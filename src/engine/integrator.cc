@@ -125,18 +125,17 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
     s.v[i] += h * (1.5 * ws.k1v[i] + 0.5 * ws.k2v[i]);
     if (i > 0) {
       const std::size_t j = i - 1;
-      const DraftGearParams& gear = m.connections[j];
+      const ConnectionConstants& gear = m.connection_constants[j];
       const double d0 = x_prev_start - x_start - m.spacing_m[j];
       const double d1 = s.x[j] - s.x[i] - m.spacing_m[j];
       double K = ws.K_N_per_m[j];
       const int r0 = GearRegion(gear, d0), r1 = GearRegion(gear, d1);
-      if (r0 != r1) {
-        K = std::max(K, StiffnessBound(gear, d1));
-      } else if (r1 == 0) {
+      if (r1 == 0) {
         // inside the slack the gap decides the run-in to come: weighted with the
         // stiffness of the engagement it leads to
-        const GearSide& side = d1 >= 0.0 ? gear.draft : gear.buff;
-        K = StiffnessBound(gear, std::copysign(side.slack_m + 0.5 * side.engagement_m, d1));
+        if (r0 == 0) K = (d1 >= 0.0 ? gear.draft : gear.buff).engagement_bound_N_per_m;
+      } else if (r0 != r1) {
+        K = std::max(K, StiffnessBound(m.connections[j], d1));
       }
       const double dev = std::abs(ev - ev_prev);
       const double ef = K * std::abs(ex - ex_prev) + ws.C_Ns_per_m[j] * dev;

@@ -464,6 +464,13 @@ void TripLoop::StartBrakeWaves() {
 // Stage: divergence guards. Non-finite states, accelerations or coupler forces above
 // the solver limits end the trip as diverged (true), with the first offender named.
 bool TripLoop::Diverged() {
+  // one branch-free pass (NaN fails every comparison); the offender is named below
+  const double a_lim = m_.solver.max_abs_acceleration_mps2, f_lim = m_.solver.max_abs_force_N;
+  bool bad = false;
+  for (std::size_t i = 0; i < n_; ++i)
+    bad |= !(std::abs(s_.x[i]) < INFINITY) | !(std::abs(s_.v[i]) < INFINITY) | !(std::abs(ws_.accel_mps2[i]) <= a_lim);
+  for (std::size_t i = 0; i < nc_; ++i) bad |= !(std::abs(ws_.coupler_N[i]) <= f_lim);
+  if (!bad) return false;
   for (std::size_t i = 0; i < n_; ++i) {
     if (!std::isfinite(s_.x[i]) || !std::isfinite(s_.v[i]) || !std::isfinite(ws_.accel_mps2[i]) ||
         std::abs(ws_.accel_mps2[i]) > m_.solver.max_abs_acceleration_mps2) {
@@ -539,10 +546,22 @@ void TripLoop::SearchPeaks() {
       Record(i, F, d, 0.5 * (s_.x[i] + s_.x[i + 1]), s_.t_s - (1.0 - u) * h);
     }
   }
+  // the step point: envelopes, then the trip's draft and buff maxima from the
+  // largest and smallest force of this step (the same as Record per connection)
+  std::size_t i_hi = 0, i_lo = 0;
   for (std::size_t i = 0; i < nc_; ++i) {
     const double F = ws_.coupler_N[i], d = ws_.delta_m[i];
-    Record(i, F, d, 0.5 * (s_.x[i] + s_.x[i + 1]), s_.t_s);
+    env.max_force_N[i] = std::max(env.max_force_N[i], F);
+    env.min_force_N[i] = std::min(env.min_force_N[i], F);
+    env.max_deflection_m[i] = std::max(env.max_deflection_m[i], d);
+    env.min_deflection_m[i] = std::min(env.min_deflection_m[i], d);
+    if (F > ws_.coupler_N[i_hi]) i_hi = i;
+    if (F < ws_.coupler_N[i_lo]) i_lo = i;
     prev_force_[i] = F;
+  }
+  if (nc_ > 0) {
+    for (std::size_t i : {i_hi, i_lo})
+      Record(i, ws_.coupler_N[i], ws_.delta_m[i], 0.5 * (s_.x[i] + s_.x[i + 1]), s_.t_s);
   }
   for (std::size_t i = 0; i < n_; ++i) {
     const double a = std::abs(ws_.accel_mps2[i]);
