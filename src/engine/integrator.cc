@@ -31,43 +31,89 @@ void Accumulate(WorkIntegrals& w, const PowerTerms& p, double f) {
 }
 
 // Factors W' = M - g h C - g^2 h^2 K (tridiagonal, symmetric, diagonally dominant:
-// M > 0 and the connection terms e >= 0) once per step, for the Thomas algorithm:
-// tri_b holds the reciprocal pivots, tri_a the forward multipliers (sub-diagonal
-// times the row's reciprocal pivot) and tri_cp the modified super-diagonal, so each
-// pass of a solve is one multiply-add per row. Rows of vehicles held by starting
-// resistance are pinned to kv = 0 (pivot and multipliers zero).
+// M > 0 and the connection terms e >= 0) once per step. Row i reads
+//   a_i kv_{i-1} + b_i kv_i + c_i kv_{i+1} = r_i,  a_i = -e_{i-1}, c_i = -e_i,
+//   b_i = M_i + e_{i-1} + e_i.
+// The elimination runs from both ends at once and meets in the middle row ("burn at
+// both ends"): two independent recurrences, so the division of one row overlaps
+// with the other's instead of each row waiting for the one before. Rows above the
+// middle eliminate a_i (Thomas): tri_b holds 1/pivot, tri_a a_i/pivot, tri_cp
+// c_i/pivot; rows below eliminate c_i: tri_b holds 1/pivot, tri_a c_i/pivot and
+// tri_cp a_i/pivot; the middle row holds 1/pivot, a_m and c_m. Rows of vehicles held
+// by starting resistance are pinned to kv = 0 (reciprocal pivot and multipliers 0).
 void FactorChain(const TrainModel& m, const TrainState& s, Workspace& ws, double gh) {
   const std::size_t n = m.n_vehicles();
-  double* l = ws.tri_a.data();
+  double* fa = ws.tri_a.data();
   double* ib = ws.tri_b.data();
-  double* cp = ws.tri_cp.data();
-  double prev_e = 0.0, prev_cp = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double e = i + 1 < n ? gh * ws.C_Ns_per_m[i] + gh * gh * ws.K_N_per_m[i] : 0.0;
-    if (s.stuck[i]) {
-      l[i] = ib[i] = cp[i] = prev_cp = 0.0;
-    } else {
-      // sub-diagonal -prev_e, super-diagonal -e
-      const double piv = m.inertia_kg[i] + prev_e + e + prev_e * prev_cp;
-      ib[i] = 1.0 / piv;
-      l[i] = -prev_e * ib[i];
-      cp[i] = prev_cp = -e * ib[i];
+  double* bc = ws.tri_cp.data();
+  const double* M = m.inertia_kg.data();
+  const double* C = ws.C_Ns_per_m.data();
+  const double* K = ws.K_N_per_m.data();
+  const std::uint8_t* stuck = s.stuck.data();
+  auto e = [&](std::size_t j) { return gh * C[j] + gh * gh * K[j]; };  // connection j, j + 1
+  const std::size_t mid = n / 2, n_top = mid, n_bottom = n - 1 - mid;
+  double cp_prev = 0.0, ap_next = 0.0, e_up = 0.0, e_down = 0.0;
+  for (std::size_t k = 0; k < std::max(n_top, n_bottom); ++k) {
+    if (k < n_top) {  // row i = k, from the top; e_up = e_{i-1}
+      const std::size_t i = k;
+      const double e_i = e(i);
+      if (stuck[i]) {
+        ib[i] = fa[i] = bc[i] = cp_prev = 0.0;
+      } else {
+        const double inv = 1.0 / (M[i] + e_up + e_i + e_up * cp_prev);
+        ib[i] = inv;
+        fa[i] = -e_up * inv;
+        bc[i] = cp_prev = -e_i * inv;
+      }
+      e_up = e_i;
     }
-    prev_e = e;
+    if (k < n_bottom) {  // row j = n - 1 - k, from the bottom; e_down = e_j
+      const std::size_t j = n - 1 - k;
+      const double e_jm1 = e(j - 1);
+      if (stuck[j]) {
+        ib[j] = fa[j] = bc[j] = ap_next = 0.0;
+      } else {
+        const double inv = 1.0 / (M[j] + e_jm1 + e_down + e_down * ap_next);
+        ib[j] = inv;
+        fa[j] = -e_down * inv;
+        bc[j] = ap_next = -e_jm1 * inv;
+      }
+      e_down = e_jm1;
+    }
   }
+  // the middle row: e_up = e_{mid-1}, e_down = e_mid (0 at the ends of the train)
+  const double a_m = mid > 0 ? -e_up : 0.0, c_m = mid + 1 < n ? -e_down : 0.0;
+  ib[mid] = stuck[mid] ? 0.0 : 1.0 / (M[mid] - a_m - c_m - a_m * cp_prev - c_m * ap_next);
+  fa[mid] = a_m;
+  bc[mid] = c_m;
 }
 
-// Solves W' kv = rhs with the factors; ws.tri_r holds rhs on entry.
+// Solves W' kv = rhs with the factors of FactorChain; ws.tri_r holds rhs on entry.
 void SolveChain(const TrainModel& m, Workspace& ws, double* kv) {
   const std::size_t n = m.n_vehicles();
-  const double* l = ws.tri_a.data();
+  const double* fa = ws.tri_a.data();
   const double* ib = ws.tri_b.data();
-  const double* cp = ws.tri_cp.data();
+  const double* bc = ws.tri_cp.data();
   double* r = ws.tri_r.data();
-  double prev = 0.0;
-  for (std::size_t i = 0; i < n; ++i) prev = r[i] = r[i] * ib[i] - l[i] * prev;
-  double next = 0.0;
-  for (std::size_t i = n; i-- > 0;) next = kv[i] = r[i] - cp[i] * next;
+  const std::size_t mid = n / 2, n_top = mid, n_bottom = n - 1 - mid, steps = std::max(n_top, n_bottom);
+  double y = 0.0, z = 0.0;  // eliminated right-hand sides of the rows before
+  for (std::size_t k = 0; k < steps; ++k) {
+    if (k < n_top) y = r[k] = r[k] * ib[k] - fa[k] * y;
+    if (k < n_bottom) {
+      const std::size_t j = n - 1 - k;
+      z = r[j] = r[j] * ib[j] - fa[j] * z;
+    }
+  }
+  const double x_mid = (r[mid] - fa[mid] * y - bc[mid] * z) * ib[mid];
+  kv[mid] = x_mid;
+  double up = x_mid, down = x_mid;
+  for (std::size_t k = steps; k-- > 0;) {
+    if (k < n_top) up = kv[k] = r[k] - bc[k] * up;
+    if (k < n_bottom) {
+      const std::size_t j = n - 1 - k;
+      down = kv[j] = r[j] - bc[j] * down;
+    }
+  }
 }
 
 // rhs_i = F_i - 2 M_i k1v_i (stage 2) + g h (K rx)_i
