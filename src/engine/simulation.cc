@@ -548,20 +548,29 @@ void TripLoop::SearchPeaks() {
   }
   // the step point: envelopes, then the trip's draft and buff maxima from the
   // largest and smallest force of this step (the same as Record per connection)
-  std::size_t i_hi = 0, i_lo = 0;
+  const double* force = ws_.coupler_N.data();
+  const double* defl = ws_.delta_m.data();
+  double* f_hi = env.max_force_N.data();
+  double* f_lo = env.min_force_N.data();
+  double* d_hi = env.max_deflection_m.data();
+  double* d_lo = env.min_deflection_m.data();
+  double* f_prev = prev_force_.data();
+  double hi = -INFINITY, lo = INFINITY;
   for (std::size_t i = 0; i < nc_; ++i) {
-    const double F = ws_.coupler_N[i], d = ws_.delta_m[i];
-    env.max_force_N[i] = std::max(env.max_force_N[i], F);
-    env.min_force_N[i] = std::min(env.min_force_N[i], F);
-    env.max_deflection_m[i] = std::max(env.max_deflection_m[i], d);
-    env.min_deflection_m[i] = std::min(env.min_deflection_m[i], d);
-    if (F > ws_.coupler_N[i_hi]) i_hi = i;
-    if (F < ws_.coupler_N[i_lo]) i_lo = i;
-    prev_force_[i] = F;
+    const double F = force[i], d = defl[i];
+    f_hi[i] = std::max(f_hi[i], F);
+    f_lo[i] = std::min(f_lo[i], F);
+    d_hi[i] = std::max(d_hi[i], d);
+    d_lo[i] = std::min(d_lo[i], d);
+    hi = std::max(hi, F);
+    lo = std::min(lo, F);
+    f_prev[i] = F;
   }
-  if (nc_ > 0) {
-    for (std::size_t i : {i_hi, i_lo})
-      Record(i, ws_.coupler_N[i], ws_.delta_m[i], 0.5 * (s_.x[i] + s_.x[i + 1]), s_.t_s);
+  // the first connection holding a new trip maximum (as Record in order would find)
+  for (const double extreme : {hi, lo}) {
+    if (!(extreme > sum.max_draft_force_N || -extreme > sum.max_buff_force_N)) continue;
+    const std::size_t i = static_cast<std::size_t>(std::find(force, force + nc_, extreme) - force);
+    if (i < nc_) Record(i, force[i], defl[i], 0.5 * (s_.x[i] + s_.x[i + 1]), s_.t_s);
   }
   for (std::size_t i = 0; i < n_; ++i) {
     const double a = std::abs(ws_.accel_mps2[i]);
