@@ -124,6 +124,7 @@ TEST(Impact, AdaptiveStepConvergesWithTolerance) {
     TrainModel m = ImpactModel(v0, DraftGearParams{}, 93e3, false, 2e-3);
     m.solver.adaptive = true;
     m.solver.tolerance_mps = m.solver.relative_tolerance = tol;
+    m.solver.force_tolerance_N = 1e7 * tol;  // the default ratio: 1 kN at 1e-4 m/s
     const TripResult r = RunTrip(m);
     ASSERT_NE(r.status, TripStatus::kDiverged);
     eF.push_back(std::abs(r.summary.max_buff_force_N - ref.summary.max_buff_force_N));
