@@ -52,32 +52,32 @@ void FactorChain(const TrainModel& m, const TrainState& s, Workspace& ws, double
   const std::uint8_t* stuck = s.stuck.data();
   auto e = [&](std::size_t j) { return gh * C[j] + gh * gh * K[j]; };  // connection j, j + 1
   const std::size_t mid = n / 2, n_top = mid, n_bottom = n - 1 - mid;
+  // One row of either sweep. e_left = e_{i-1} and e_right = e_i couple it to its
+  // neighbours; the near one leads to the rows already eliminated (left from the
+  // top, right from the bottom). carry is the previous row's back-substitution
+  // coefficient on entry and this row's on return.
+  auto eliminate = [&](std::size_t i, double e_left, double e_right, bool from_top, double& carry) {
+    if (stuck[i]) {
+      ib[i] = fa[i] = bc[i] = carry = 0.0;
+      return;
+    }
+    const double e_near = from_top ? e_left : e_right, e_far = from_top ? e_right : e_left;
+    const double inv = 1.0 / (M[i] + e_left + e_right + e_near * carry);
+    ib[i] = inv;
+    fa[i] = -e_near * inv;
+    bc[i] = carry = -e_far * inv;
+  };
   double cp_prev = 0.0, ap_next = 0.0, e_up = 0.0, e_down = 0.0;
   for (std::size_t k = 0; k < std::max(n_top, n_bottom); ++k) {
-    if (k < n_top) {  // row i = k, from the top; e_up = e_{i-1}
-      const std::size_t i = k;
-      const double e_i = e(i);
-      if (stuck[i]) {
-        ib[i] = fa[i] = bc[i] = cp_prev = 0.0;
-      } else {
-        const double inv = 1.0 / (M[i] + e_up + e_i + e_up * cp_prev);
-        ib[i] = inv;
-        fa[i] = -e_up * inv;
-        bc[i] = cp_prev = -e_i * inv;
-      }
-      e_up = e_i;
+    if (k < n_top) {  // row k from the top; e_up = e_{k-1}
+      const double e_k = e(k);
+      eliminate(k, e_up, e_k, true, cp_prev);
+      e_up = e_k;
     }
-    if (k < n_bottom) {  // row j = n - 1 - k, from the bottom; e_down = e_j
+    if (k < n_bottom) {  // row j = n - 1 - k from the bottom; e_down = e_j
       const std::size_t j = n - 1 - k;
       const double e_jm1 = e(j - 1);
-      if (stuck[j]) {
-        ib[j] = fa[j] = bc[j] = ap_next = 0.0;
-      } else {
-        const double inv = 1.0 / (M[j] + e_jm1 + e_down + e_down * ap_next);
-        ib[j] = inv;
-        fa[j] = -e_down * inv;
-        bc[j] = ap_next = -e_jm1 * inv;
-      }
+      eliminate(j, e_jm1, e_down, false, ap_next);
       e_down = e_jm1;
     }
   }
