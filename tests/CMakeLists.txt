@@ -32,6 +32,8 @@ haulsim_test(scenario_test io/scenario_test.cc haulsim::io)
 haulsim_test(parameters_test io/parameters_test.cc haulsim::io)
 haulsim_test(measured_test io/measured_test.cc haulsim::io)
 haulsim_test(trip_test validation/trip_test.cc haulsim::io)
+haulsim_test(standstill_test validation/standstill_test.cc haulsim::io)
+target_include_directories(standstill_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(trip_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 haulsim_test(recovery_test calibration/recovery_test.cc haulsim::calibration)

@@ -178,8 +178,9 @@ namespace {
 
 // Stick test for vehicles at rest (docs/model.md, stick/slip): a vehicle at rest stays at
 // rest while the net driving force is within what its starting resistance holds.
-// Vehicles whose velocity crossed zero in the last step and that would be held are
-// brought to rest; their remaining kinetic energy was taken by the resistance.
+// Vehicles whose velocity crossed zero in the last step, or is below
+// solver.rest_speed_mps, and that would be held are brought to rest; their remaining
+// kinetic energy was taken by the resistance.
 // Returns true when any velocity changed (forces must be re-evaluated).
 // Vehicles flagged in `released` broke away at this very instant and are not held
 // again by it.
@@ -193,7 +194,9 @@ bool UpdateStick(const TrainModel& m, TrainState& s, const Workspace& ws, const 
       if (!held) s.stuck[i] = 0;
       continue;
     }
-    const bool crossed = s.v[i] == 0.0 || v_prev[i] * s.v[i] < 0.0;
+    // at rest: the velocity crossed zero in the last step, or is inside the rest band
+    const bool crossed =
+        s.v[i] == 0.0 || v_prev[i] * s.v[i] < 0.0 || std::abs(s.v[i]) < m.solver.rest_speed_mps;
     if (crossed && held) {
       if (s.v[i] != 0.0) {
         s.work.propulsion += 0.5 * m.inertia_kg[i] * s.v[i] * s.v[i];

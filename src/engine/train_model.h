@@ -45,6 +45,10 @@ struct SolverOptions {
   double relative_tolerance = 1e-4;
   double force_tolerance_N = 1000.0;
   double min_step_s = 1e-6;
+  // Stick/slip (docs/model.md): a vehicle slower than this whose net driving force is
+  // within its hold is brought to rest and held (a velocity band around zero, after
+  // Karnopp), so a train standing on a grade does not creep.
+  double rest_speed_mps = 1e-3;
   double output_interval_s = 1.0;
   double max_time_s = 4.0 * 3600.0;  // hard stop
   // Divergence guards: a run stops with a reason when exceeded.

@@ -344,6 +344,9 @@ void AddSolverBindings(TableBuilder& t) {
           HS_TRAIN(solver.relative_tolerance));
   t.Train(s, "force_tolerance_kN", "kN", "N", kKilo, OpenLo(0, 1000), 1.0,
           "adaptive: local error of every connection force in one step", HS_TRAIN(solver.force_tolerance_N));
+  t.Train(s, "rest_speed_mps", "m/s", "m/s", kOne, Closed(0, 0.1), 1e-3,
+          "stick/slip: a vehicle slower than this, with its net force within its hold, is brought to rest",
+          HS_TRAIN(solver.rest_speed_mps));
   t.Train(s, "min_step_s", "s", "s", kOne, OpenLo(0, 0.1), 1e-6, "adaptive: smallest step", HS_TRAIN(solver.min_step_s),
           "<= step_s");
   t.Train(s, "output_interval_s", "s", "s", kOne, OpenLo(0, 3600), 1.0, "history sampling interval",
