@@ -194,6 +194,8 @@ void Validate(const TrainModel& m) {
     throw ModelError("solver", "step " + std::to_string(s.step_s) + " s must be in (0, 0.1] s");
   if (!(s.max_step_s > 0.0 && s.max_step_s <= 10.0))
     throw ModelError("solver", "the largest step " + std::to_string(s.max_step_s) + " s must be in (0, 10] s");
+  if (!(s.rest_speed_mps >= 0.0 && s.rest_speed_mps <= 0.1))
+    throw ModelError("solver", "the rest speed " + std::to_string(s.rest_speed_mps) + " m/s must be in [0, 0.1] m/s");
   if (!(s.tolerance_mps > 0.0 && s.force_tolerance_N > 0.0 && s.relative_tolerance >= 0.0))
     throw ModelError("solver", "the tolerances must be > 0 (relative: >= 0)");
   if (!(s.output_interval_s >= s.step_s))
