@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -80,6 +81,69 @@ TEST(Standstill, ReleasedAboveTheStartingResistanceStarts) {
   for (double v : rec.v[100]) ASSERT_EQ(v, 0.0);
   // it rolls away once the brake has released, every vehicle with it
   for (double v : rec.v[400]) EXPECT_GT(v, 1.0);
+  EXPECT_LT(std::abs(r.energy.balance_residual), 1e-6 * r.energy.LargestComponent());
+}
+
+
+// One wagon held on a 5 per mille descent by an emergency application, released at
+// t_r. Its static limit is the starting resistance (3.5 N/kN) plus the shoe friction
+// at rest, BrakeForce(p, 0), with the cylinder falling by the release form of Eq. (6):
+//   p(t) = -p_v + (p_0 + p_v) exp(-b_rel (t - t_r)),  p_v = kReleaseVentOffset_Pa,
+// (the wagon is its own brake-valve source, so the release reaches it at t_r). It
+// must break away at the instant that limit falls below the grade force,
+// m g 5e-3, found here by bisection on that closed form.
+TEST(Standstill, ReleasedWagonBreaksAwayAtThePredictedInstant) {
+  const double mass = 100e3, grade = -5e-3, t_release = 30.0;
+  VehicleType w = testing::Wagon(mass);
+  TrainModel m = AssembleTrain({w}, {0}, {}, testing::LevelRoute(5000.0, grade));
+  m.initial.front_position_m = 1000.0;
+  m.initial.speed_mps = {0.0};
+  Controls apply, release;
+  apply.brake.emergency = true;
+  m.driving.mode = DrivingMode::kSchedule;
+  m.driving.schedule = ControlSchedule(ScheduleAxis::kTime, {0.0, t_release}, {apply, release});
+  m.solver.output_interval_s = 0.01;
+  m.solver.max_time_s = 90.0;
+  Validate(m);
+  testing::Recorder rec;
+  const TripResult r = RunTrip(m, &rec);
+  ASSERT_NE(r.status, TripStatus::kDiverged) << r.message;
+
+  // the cylinder pressure at the release (sampled at t_r exactly)
+  const std::size_t k_r = static_cast<std::size_t>(std::lround(t_release / 0.01));
+  ASSERT_NEAR(rec.t[k_r], t_release, 1e-9);
+  const double p0 = rec.p[k_r][0];
+  ASSERT_GT(p0, 400e3);  // emergency: about 450 kPa
+  // standing before the release: held from the first seconds of the application
+  for (std::size_t k = k_r / 2; k <= k_r; ++k) ASSERT_EQ(rec.v[k][0], 0.0) << "t = " << rec.t[k];
+
+  const AirBrakeCurves& c = m.air_brake.curves;
+  const double beta = c.release_rate_per_s * c.f3_scale, pv = kReleaseVentOffset_Pa;
+  const double excess = mass * units::kGravity_mps2 * (-grade - w.starting_resistance_ratio);
+  ASSERT_GT(excess, 0.0);
+  auto margin = [&](double t) {  // static limit less the grade force: > 0 holds
+    const double p = std::max(0.0, -pv + (p0 + pv) * std::exp(-beta * (t - t_release)));
+    return BrakeForce(m.vehicles[0].brake, p, 0.0) - excess;
+  };
+  double lo = t_release, hi = m.solver.max_time_s;
+  ASSERT_GT(margin(lo), 0.0);
+  ASSERT_LT(margin(hi), 0.0);
+  for (int it = 0; it < 100; ++it) (margin(0.5 * (lo + hi)) > 0.0 ? lo : hi) = 0.5 * (lo + hi);
+  const double t_pred = 0.5 * (lo + hi);
+
+  // first sample in motion, and the samples about it
+  std::size_t k_move = 0;
+  for (std::size_t k = k_r; k < rec.t.size() && !k_move; ++k)
+    if (rec.v[k][0] != 0.0) k_move = k;
+  ASSERT_GT(k_move, 0u) << "never broke away (predicted at " << t_pred << " s)";
+  EXPECT_LE(rec.t[k_move - 1], t_pred + 1e-6);
+  EXPECT_GE(rec.t[k_move], t_pred - 1e-6);
+  // it starts from rest at the instant: velocity then matches a free start at the
+  // net acceleration, v ~ a (t - t_pred), to within the brake force still fading
+  const double a_start = rec.a[k_move][0];
+  EXPECT_GT(rec.v[k_move][0], 0.0);  // downhill (+x is forwards, the route falls)
+  EXPECT_LT(rec.v[k_move][0], 2.0 * std::abs(a_start) * (rec.t[k_move] - t_pred) + 1e-6);
+  std::printf("breakaway: predicted %.4f s, first motion in the sample at %.2f s\n", t_pred, rec.t[k_move]);
   EXPECT_LT(std::abs(r.energy.balance_residual), 1e-6 * r.energy.LargestComponent());
 }
 
