@@ -47,6 +47,10 @@ void PrintTripSummary(std::ostream& os, const TrainModel& m, const TripResult& r
                   static_cast<long long>(s.brake_applications), s.first_brake_time_s, s.max_brake_delay_s,
                   s.max_cylinder_pressure_Pa / 1000.0);
     os << line;
+    std::snprintf(line, sizeof line, "  air applications %lld (before the final stop %lld, avoidable %lld: made with the dynamic brake below full)\n",
+                  static_cast<long long>(s.air_applications), static_cast<long long>(s.applications_before_stop),
+                  static_cast<long long>(s.avoidable_applications));
+    os << line;
     if (s.stopping_distance_m >= 0.0) {
       std::snprintf(line, sizeof line, "  stopping distance %8.1f m (lead front, from the last application at t = %.1f s)\n",
                     s.stopping_distance_m, s.last_application_time_s);

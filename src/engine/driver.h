@@ -1,16 +1,24 @@
-// Automatic driver: follows the route's speed limits with traction and dynamic brake.
+// Automatic driver: follows the route's speed limits with traction and dynamic brake,
+// and uses the air brake only where the dynamic brake at full cannot hold the train,
+// and for the final stop.
 //
+// At the start of a trip it plans the speeds (PlanSpeeds): backwards from the route
+// end, the lowest limit under the whole train less a margin, and the braking curves
+// to every lower limit, dv^2/ds = 2 a(s, v) with a the deceleration the dynamic brake
+// alone gives there (a fraction of its force, the resistance and the mean grade
+// under the train), at most the planning deceleration b. A descent ahead of a
+// lower limit thus starts the braking early enough for the dynamic brake alone.
 // At every control interval it
-//  1. finds the speed allowed now: the lowest limit under the whole train, and the
-//     braking curves v = sqrt(v_lim^2 + 2 b d) to every lower limit within the
-//     look-ahead (and to a stop at the route end), less a margin;
+//  1. reads the target from the plan at the lead's front (and the braking curve
+//     v = sqrt(2 b d) to a stop at the route end);
 //  2. computes a handle demand u* in [-1, 1] (+ traction, - dynamic brake): a
 //     feed-forward of the train's gravity and resistance divided by the capability
-//     at the current speed, plus proportional-integral action on the speed error;
+//     at the current speed (braking for the grade anticipation_s ahead where that
+//     needs more), plus proportional-integral action on the speed error;
 //  3. moves the handle towards u* no faster than `handle_rate_per_s`, dwelling at
 //     idle for `coast_time_s` when switching between power and brake.
 //  4. uses the air brake when dynamic brake alone cannot hold the target: with the
-//     dynamic brake saturated and the speed above target + apply_overspeed, it makes
+//     dynamic brake handle at full and the speed above target + apply_overspeed, it makes
 //     a minimum service reduction; every graduate_interval it reduces further while
 //     still too fast (up to full service); it releases once the speed is
 //     release_underspeed below target and the application has lasted min_hold_s; it
@@ -23,6 +31,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include "engine/controls.h"
 
@@ -30,7 +39,18 @@ namespace haulsim {
 
 struct TrainModel;
 
+// The planned speed along the route (front position of the lead), on a grid.
+struct BrakingPlan {
+  double s0_m = 0.0, ds_m = 10.0;
+  std::vector<double> v_mps;  // at s0 + k ds
+  double At(double s_m) const;  // linear between grid points
+};
+
+// Plans the speeds of the automatic driver over the whole route (see above).
+BrakingPlan PlanSpeeds(const TrainModel& m);
+
 struct DriverState {
+  BrakingPlan plan;             // made at the first control update
   double handle = 0.0;          // current handle, [-1, 1]
   double integral = 0.0;        // integral of speed error (m)
   double idle_since_s = 0.0;    // time the handle last reached idle
@@ -48,7 +68,8 @@ struct DriverState {
 // Computes the next controls from the train state (x, v of every vehicle).
 Controls AutoDrive(const TrainModel& m, const double* x, const double* v, double t_s, DriverState& d);
 
-// Target speed for the lead at front position s_front with the rear at s_rear.
-double TargetSpeed(const TrainModel& m, double s_front_m, double s_rear_m);
+// Target speed for the lead at front position s_front: the plan, and the braking
+// curve to the stop at the route end.
+double TargetSpeed(const TrainModel& m, const BrakingPlan& plan, double s_front_m);
 
 }  // namespace haulsim

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <utility>
 
+#include "engine/forces.h"
 #include "engine/units.h"
 
 namespace haulsim {
@@ -300,6 +301,7 @@ class TripLoop {
   std::vector<double> hold_margin_;
   std::vector<std::uint8_t> released_;
   bool any_stuck_ = false;
+  bool last_application_avoidable_ = false;  // the latest new air-brake application
   // energies at the start, for the ledger
   double KE0_, PE0_, U0_, front0_;
   std::chrono::steady_clock::time_point wall_last_;
@@ -457,6 +459,13 @@ void TripLoop::StartBrakeWaves() {
     ++sum.brake_applications;
     if (sum.first_brake_time_s < 0.0) sum.first_brake_time_s = s_.t_s;
     if (!was_applied) {  // a new application, not a graduation
+      ++sum.air_applications;
+      // avoidable: the dynamic brake was not at full, where the locomotives had one to give
+      double db_cap = 0.0;
+      for (std::size_t j = 0; j < m_.locos.size(); ++j)
+        db_cap += DynamicBrakeForce(m_.locos[j], m_.mass_kg[m_.loco_vehicle[j]], 1.0, s_.v[m_.loco_vehicle[j]]);
+      last_application_avoidable_ = db_cap > 0.0 && s_.controls.dynamic_brake < 1.0;
+      if (last_application_avoidable_) ++sum.avoidable_applications;
       sum.last_application_time_s = s_.t_s;
       sum.last_application_position_m = s_.x[0] + 0.5 * m_.length_m[0];
     }
@@ -723,6 +732,13 @@ void TripLoop::Finish() {
   if (r_.status == TripStatus::kStopped && sum.last_application_time_s >= 0.0)
     sum.stopping_distance_m = s_.x[0] + 0.5 * m_.length_m[0] - sum.last_application_position_m;
   sum.steps = s_.step;
+  // the final stop: the application still on when the trip ends stopped
+  sum.applications_before_stop = sum.air_applications;
+  const bool brake_on = s_.brake.in_emergency || s_.brake.applied_reduction_Pa > 0.0;
+  if (r_.status == TripStatus::kStopped && brake_on && sum.air_applications > 0) {
+    --sum.applications_before_stop;
+    if (last_application_avoidable_) --sum.avoidable_applications;
+  }
   for (std::size_t i = 0; i < nc_; ++i) {
     if (!std::isfinite(env.max_force_N[i])) env.max_force_N[i] = env.min_force_N[i] = 0.0;
     if (!std::isfinite(env.max_deflection_m[i])) env.max_deflection_m[i] = env.min_deflection_m[i] = 0.0;

@@ -112,6 +112,13 @@ struct TripSummary {
   double max_brake_delay_s = 0.0;        // largest t_di of any application
   double max_cylinder_pressure_Pa = 0.0;
   std::int64_t brake_applications = 0;   // automatic-brake commands that applied or graduated
+  // new applications (from the released state; graduations not counted), and of
+  // them, the avoidable ones: made while the dynamic brake was not at full (with
+  // locomotives that have one). The final stop, an application still on when the
+  // trip ends stopped, counts in air_applications but is never avoidable.
+  std::int64_t air_applications = 0;
+  std::int64_t applications_before_stop = 0;  // air_applications less the final stop
+  std::int64_t avoidable_applications = 0;
 };
 
 struct Envelopes {

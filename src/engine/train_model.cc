@@ -213,6 +213,9 @@ void Validate(const TrainModel& m) {
   const AutoDriverParams& d = m.driving.driver;
   if (!(d.planning_deceleration_mps2 > 0.0))
     throw ModelError("automatic driver", "the planning deceleration must be > 0");
+  if (!(d.brake_capability_fraction > 0.0 && d.brake_capability_fraction <= 1.0))
+    throw ModelError("automatic driver", "the brake capability fraction must be in (0, 1]");
+  if (!(d.anticipation_s >= 0.0)) throw ModelError("automatic driver", "the anticipation time must be >= 0");
   if (!(d.handle_rate_per_s > 0.0)) throw ModelError("automatic driver", "the handle rate must be > 0");
   if (!(d.control_interval_s >= s.step_s))
     throw ModelError("automatic driver", "the control interval must be at least the solver step");

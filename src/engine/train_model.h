@@ -62,7 +62,10 @@ enum class DrivingMode { kNone, kSchedule, kAuto };
 struct AutoDriverParams {
   double speed_margin_mps = 5.0 / 3.6;        // aim this far below the limit
   double planning_deceleration_mps2 = 0.05;   // for braking curves to lower limits ahead
-  double lookahead_m = 8000.0;
+  // braking curves count on this fraction of the dynamic brake's force, with the
+  // grade and resistance between the train and the lower limit (docs/scenario.md)
+  double brake_capability_fraction = 0.8;
+  double anticipation_s = 20.0;               // the feed-forward reads the grade this far ahead
   double gain_per_mps = 0.5;                  // handle fraction per m/s of speed error
   double integral_gain_per_m = 0.01;          // handle fraction per (m/s * s)
   double handle_rate_per_s = 0.05;            // max handle movement per second

@@ -300,8 +300,12 @@ void AddDriverBindings(TableBuilder& t) {
           HS_TRAIN(driving.driver.speed_margin_mps));
   t.Train(s, "planning_deceleration_mps2", "m/s^2", "m/s^2", kOne, OpenLo(0, 2), 0.05,
           "deceleration of the braking curves to lower limits ahead", HS_TRAIN(driving.driver.planning_deceleration_mps2));
-  t.Train(s, "lookahead_m", "m", "m", kOne, Closed(0, 1e6), 8000.0, "how far ahead the driver reads the limits",
-          HS_TRAIN(driving.driver.lookahead_m));
+  t.Train(s, "brake_capability_fraction", "1", "1", kOne, OpenLo(0, 1), 0.8,
+          "fraction of the dynamic brake's force the braking curves count on",
+          HS_TRAIN(driving.driver.brake_capability_fraction));
+  t.Train(s, "anticipation_s", "s", "s", kOne, Closed(0, 600), 20.0,
+          "the feed-forward brakes for the grade this far ahead",
+          HS_TRAIN(driving.driver.anticipation_s));
   t.Train(s, "gain_per_mps", "per m/s", "per m/s", kOne, Closed(0, 100), 0.5, "handle fraction per m/s of speed error",
           HS_TRAIN(driving.driver.gain_per_mps));
   t.Train(s, "integral_gain_per_m", "per m", "per m", kOne, Closed(0, 10), 0.01, "handle fraction per (m/s) s of error",

@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "validation/test_models.h"
 
 namespace haulsim {
@@ -53,6 +56,44 @@ TEST(AutoDriver, FollowsSpeedLimitsAndStopsAtTheEnd) {
     }
   }
   EXPECT_GT(res.energy.dynamic_brake, 0.0);
+}
+
+// The speed plan's braking curves in closed form. With no Davis resistance and the
+// dynamic brake at its constant-force part (below 75 km/h), the deceleration the
+// plan counts on over a constant grade i (< 0 on a descent) is
+//   a = (f * 2 * 230 kN + M g i) / M,   f = brake_capability_fraction,
+// clamped to [b / 10, b]; v^2 is then linear in distance, v = sqrt(v_cap^2 + 2 a d).
+TEST(AutoDriver, SpeedPlanBrakesForALowerLimitWithWhatTheDynamicBrakeGives) {
+  const double k = 1.0 / 3.6, s_lim = 10000.0;
+  for (double grade : {0.0, -10e-3}) {
+    SCOPED_TRACE(grade);
+    Route r({RoutePoint{0, 0, 0, 100 * k}, RoutePoint{s_lim, grade * s_lim, 0, 50 * k},
+             RoutePoint{15000, grade * 15000, 0, 50 * k}});
+    VehicleType loco = testing::Wagon(100e3, false);
+    loco.kind = VehicleKind::kLocomotive;
+    loco.loco.dynamic_brake = ForceEnvelope{230e3, 4.79e6, units::KmhToMps(10.0), {}};
+    std::vector<std::uint16_t> seq = {0, 0};
+    seq.insert(seq.end(), 30, 1);
+    TrainModel m = AssembleTrain({loco, testing::Wagon(100e3, false)}, seq,
+                                 std::vector<DraftGearParams>(seq.size() - 1), std::move(r));
+    m.driving.driver.stop_at_end = false;
+    const AutoDriverParams& p = m.driving.driver;
+    const double M = 32 * 100e3, b = p.planning_deceleration_mps2;
+    const double a = std::clamp((p.brake_capability_fraction * 2 * 230e3 + M * units::kGravity_mps2 * grade) / M,
+                                0.1 * b, b);
+    if (grade < 0.0) {
+      ASSERT_LT(a, 0.5 * b);  // the descent, not b, sets the curve
+    }
+    const BrakingPlan plan = PlanSpeeds(m);
+    const double cap = 50 * k - p.speed_margin_mps;
+    for (double d : {500.0, 2000.0, 4000.0}) {
+      const double want = std::min(100 * k - p.speed_margin_mps, std::sqrt(cap * cap + 2.0 * a * d));
+      EXPECT_NEAR(plan.At(s_lim - d), want, 1e-9 * want) << "d = " << d;
+    }
+    // the whole train inside the lower limit: the limit less the margin
+    EXPECT_NEAR(plan.At(s_lim + m.train_length_m() + 100.0), cap, 1e-12);
+    EXPECT_NEAR(TargetSpeed(m, plan, s_lim - 2000.0), plan.At(s_lim - 2000.0), 1e-12);
+  }
 }
 
 TEST(ControlSchedule, PositionScheduleHoldsUntilTheNextKey) {

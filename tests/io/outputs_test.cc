@@ -76,6 +76,9 @@ TEST(Outputs, EachEntryReadsItsOwnField) {
   s.max_acceleration_vehicle = 103;
   s.steps = 104;
   s.brake_applications = 105;
+  s.air_applications = 106;
+  s.applications_before_stop = 107;
+  s.avoidable_applications = 108;
   EnergyLedger& e = r.energy;
   for (double* d : {&e.traction, &e.dynamic_brake, &e.propulsion_resistance, &e.curving_resistance, &e.air_brake,
                     &e.gravitational, &e.kinetic, &e.draft_gear, &e.draft_gear_stored, &e.balance_residual})

@@ -28,6 +28,15 @@ TEST(Trip, WholeTripEnergyLedgerCloses) {
   EXPECT_LT(std::abs(e.balance_residual), 1e-3 * e.traction);
   // the gravitational term equals m g dz of the route's net rise (train at rest at both ends)
   EXPECT_GT(e.draft_gear, 0.0);
+  // the paper's driving (its Sec. 4): the dynamic brake corrects the speed, the air
+  // brake only stops the train at the end. On the shipped route the dynamic brake at
+  // full can hold every descent, so the driver makes no application before the
+  // final stop, and none while the dynamic brake was below full.
+  EXPECT_EQ(r.summary.applications_before_stop, 0);
+  EXPECT_EQ(r.summary.avoidable_applications, 0);
+  EXPECT_EQ(r.summary.air_applications, 1);  // the final stop
+  EXPECT_GT(e.air_brake, 0.0);
+  EXPECT_LE(r.summary.max_overspeed_mps, 0.0);  // never above the limit
 }
 
 TEST(Trip, RecordedControlsReplayExactly) {
