@@ -38,11 +38,20 @@ TRAIN_M = 1370              # train length used for the moving-average grade
 NET_RISE_CM = 7000          # target end-minus-start elevation (exact)
 BASE_ELEV_CM = (38000, 52000)
 DEFAULT_SEED = 2014
+DEFAULT_SCALE = 2.0         # the shipped route's descent stretch (studies/tdeas_case/README.md)
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_OUTPUT = REPO / "studies" / "tdeas_case" / "route.csv"
 
 PITCH_PERMILLE = 20.0
-MOVAVG_DESIGN = 11.7        # design bound for the train-length average (check: 12.0)
+# Descents the dynamic brake can hold: the train-length average descent is at most
+# what the four locomotives' dynamic brake, counted at DB_FRACTION of its force, and
+# the train's resistance hold at the speed limit there (hold_grade below), less
+# DESIGN_MARGIN when the profile is laid out.
+DB_FRACTION = 0.8
+DESIGN_MARGIN = 0.3         # per mille
+VEHICLES = REPO / "data" / "vehicles" / "chinese_heavy_haul.toml"
+CONSIST = (("HXD1", 4), ("C80", 108))   # 2L+54W+2L+54W
+SPEED_MARGIN_KMH = 5.0      # the driver runs this far below the limit
 GENTLE_ADJ_MAX = 2.8        # |grade| bound of the adjustable gentle segments
 END_GENTLE_MAX = 1.5        # |grade| bound in the start/end sections
 SNAP_M = 40                 # curve ends snap to grade breakpoints this close
@@ -54,6 +63,31 @@ CURVE_LIMIT_RADIUS = 600
 CURVE_LIMIT_MARGIN = 200
 DESCENT_LIMIT_LEAD = 1000
 MAX_ATTEMPTS = 500
+
+
+def hold_grade(v_kmh, fraction=DB_FRACTION):
+    """Steepest descent (per mille) the consist holds at v_kmh with `fraction` of its
+    locomotives' full dynamic brake plus its Davis resistance (N/kN form, v in km/h),
+    from the vehicle library: (f sum F_db(v) + sum R(v)) / (M g) * 1000."""
+    import tomllib
+    lib = tomllib.loads(VEHICLES.read_text())["vehicle_types"]
+    g, force, weight = 9.80665, 0.0, 0.0
+    for name, count in CONSIST:
+        t = lib[name]
+        w = t["mass_t"] * 1000.0 * g
+        davis = t["davis_a_N_per_kN"] + t["davis_b_N_per_kN_per_kmh"] * v_kmh + t["davis_c_N_per_kN_per_kmh2"] * v_kmh ** 2
+        force += count * davis * w / 1000.0
+        weight += count * w
+        if t.get("kind") == "locomotive":
+            db = t["dynamic_brake"]
+            f_db = db["max_force_kN"] * 1000.0
+            v = v_kmh / 3.6
+            if db.get("max_power_kW") and v * f_db > db["max_power_kW"] * 1000.0:
+                f_db = db["max_power_kW"] * 1000.0 / v
+            if db.get("fade_speed_kmh") and v_kmh < db["fade_speed_kmh"]:
+                f_db *= v_kmh / db["fade_speed_kmh"]
+            force += count * fraction * f_db
+    return force / weight * 1000.0
 
 
 class Rng:
@@ -155,49 +189,76 @@ def long_ascent(rng):
     ]
 
 
-def descent(rng, n_pitches):
-    """A long descent of 6-8.5 per mille with n short 20 per mille pitches."""
-    core = lambda _: (rng.length(600, 1500), -rng.grade(6.2, 8.5), "fixed")
+def descent(rng, n_pitches, scale):
+    """A long descent with n short 20 per mille pitches: core grades up to what the
+    dynamic brake holds at the line limit, the pitches between gentler neighbours so
+    that no train-length window exceeds what it holds at the pitch limit. `scale`
+    stretches the core stretches (the fall study)."""
+    core_max = min(8.5, hold_grade(LINE_LIMIT - SPEED_MARGIN_KMH) - DESIGN_MARGIN)
+    core_min = min(6.2, core_max - 1.5)
+    core = lambda _: (rng.length(600, 1500), -rng.grade(core_min, core_max), "fixed")
+    stretch = lambda a, b: max(600, int(round(rng.length(a, b) * scale / 10.0)) * 10)
     segs = [[rng.length(400, 800), -rng.grade(3.0, 5.0), "fixed"]]
-    segs += fill(rng.length(1500, 3000), core)
+    segs += fill(stretch(1500, 3000), core)
+    pitch_cap = hold_grade(DESCENT_LIMIT - SPEED_MARGIN_KMH) - DESIGN_MARGIN
     for k in range(n_pitches):
         lp = rng.length(300, 500)
         # neighbours of the pitch are longer than TRAIN_M - lp, so the steepest
         # train-length window is lp at 20 plus (TRAIN_M - lp) at the neighbour grade
-        g_adj = min(8.5, (TRAIN_M * MOVAVG_DESIGN - PITCH_PERMILLE * lp) / (TRAIN_M - lp))
-        segs.append([rng.length(1000, 1500), -rng.grade(6.2, g_adj - 0.05), "fixed"])
+        g_adj = min(core_max, (TRAIN_M * pitch_cap - PITCH_PERMILLE * lp) / (TRAIN_M - lp))
+        segs.append([rng.length(1000, 1500), -rng.grade(max(3.0, g_adj - 1.5), g_adj - 0.05), "fixed"])
         segs.append([lp, -PITCH_PERMILLE, "pitch"])
-        segs.append([rng.length(1000, 1600), -rng.grade(6.2, g_adj - 0.05), "fixed"])
+        segs.append([rng.length(1000, 1600), -rng.grade(max(3.0, g_adj - 1.5), g_adj - 0.05), "fixed"])
         if k + 1 < n_pitches:
-            segs += fill(rng.length(1000, 2000), core)
-    segs += fill(rng.length(1500, 3000), core)
+            segs += fill(stretch(1000, 2000), core)
+    segs += fill(stretch(1500, 3000), core)
     segs.append([rng.length(400, 800), -rng.grade(2.5, 4.5), "fixed"])
     return segs
 
 
-def build_profile(rng):
-    """Returns (segments, mountain_spans) or None if this draw does not fit."""
+def rise_cm(segs):
+    return sum(int(round(g * ln / 10.0)) if kind != "pitch" else -2 * ln for ln, g, kind in segs)
+
+
+def build_profile(rng, scale=1.0):
+    """Returns (segments, mountain_spans) or None if this draw does not fit. `scale`
+    stretches the descents; the rolling ascents then grow with them, so that the
+    net rise stays +70 m (the fall study)."""
+    # the rolling ascents rise about 4.3 per mille on average; beyond the default
+    # descents (scale 1) each extra metre of fall takes 1 / 4.3e-3 m more of them
+    d1 = descent(rng, 1, scale)
+    d2 = descent(rng, 2, scale)
+    extra_fall = 0.0
+    if scale != 1.0:
+        extra_fall = -(rise_cm(d1) + rise_cm(d2)) / 100.0 * (1.0 - 1.0 / scale)
+    grow = 1.0 + max(0.0, extra_fall) / 4.3e-3 / 36000.0
+    roll = lambda a, b: int(round(rng.length(a, b) * grow / 10.0)) * 10
+    # longer descents and ascents leave less gentle track: the gentle sections A-E
+    # (about 28 km at scale 1) shrink to what is left, keeping 3 km for section F
+    left = ROUTE_M - sum(s[0] for s in d1 + d2) - 36000 * grow - 7000 - 8600 - 3000
+    gk = min(1.0, max(0.15, left / 28000.0)) if scale != 1.0 else 1.0
+    gentle = lambda a, b: gentle_section(rng, max(400, int(round(rng.length(a, b) * gk / 10.0)) * 10))
     sections = [
         ("start", start_section(rng), False),
-        ("gentle A", gentle_section(rng, rng.length(3000, 5000)), False),
-        ("rolling ascent 1", rolling_ascent(rng, rng.length(8000, 10000)), False),
+        ("gentle A", gentle(3000, 5000), False),
+        ("rolling ascent 1", rolling_ascent(rng, roll(8000, 10000)), False),
         ("long ascent", long_ascent(rng), True),
-        ("summit", gentle_section(rng, rng.length(2000, 3000)), False),
-        ("descent 1", descent(rng, 1), True),
-        ("gentle B", gentle_section(rng, rng.length(6000, 8000)), False),
-        ("rolling ascent 2", rolling_ascent(rng, rng.length(9000, 11000)), False),
-        ("gentle C", gentle_section(rng, rng.length(4000, 6000)), False),
-        ("rolling ascent 3", rolling_ascent(rng, rng.length(8000, 10000)), False),
-        ("gentle D", gentle_section(rng, rng.length(3000, 4000)), False),
-        ("descent 2", descent(rng, 2), True),
-        ("gentle E", gentle_section(rng, rng.length(5000, 7000)), False),
-        ("rolling ascent 4", rolling_ascent(rng, rng.length(7000, 9000)), False),
+        ("summit", gentle(2000, 3000), False),
+        ("descent 1", d1, True),
+        ("gentle B", gentle(6000, 8000), False),
+        ("rolling ascent 2", rolling_ascent(rng, roll(9000, 11000)), False),
+        ("gentle C", gentle(4000, 6000), False),
+        ("rolling ascent 3", rolling_ascent(rng, roll(8000, 10000)), False),
+        ("gentle D", gentle(3000, 4000), False),
+        ("descent 2", d2, True),
+        ("gentle E", gentle(5000, 7000), False),
+        ("rolling ascent 4", rolling_ascent(rng, roll(7000, 9000)), False),
         ("gentle F", None, False),
         ("end", end_section(rng), False),
     ]
     used = sum(s[0] for _, segs, _ in sections if segs for s in segs)
     f_len = ROUTE_M - used
-    if not 4000 <= f_len <= 30000:
+    if not 1000 <= f_len <= 30000:
         return None
     sections[14] = ("gentle F", gentle_section(rng, f_len), False)
 
@@ -431,10 +492,10 @@ def fmt_cm(zcm):
     return f"{sign}{q}.{r:02d}"
 
 
-def generate(seed):
+def generate(seed, scale=1.0):
     for attempt in range(MAX_ATTEMPTS):
         rng = Rng(seed * 1000 + attempt)
-        built = build_profile(rng)
+        built = build_profile(rng, scale)
         if built is None:
             continue
         segs, spans = built
@@ -571,8 +632,8 @@ def check(text):
         need(300 <= b - a <= 500, f"pitch at {a:.0f} m is {b - a:.0f} m long (want 300-500)")
         for lo, hi in ((a - 1000, a), (b, b + 1000)):
             sel = (pos[:-1] < hi) & (pos[1:] > lo)
-            need(bool(np.all((g[sel] <= -6.0 + tol) & (g[sel] >= -9.0 - tol))),
-                 f"pitch at {a:.0f} m not embedded in a 6-9 per mille descent ({lo:.0f}-{hi:.0f} m)")
+            need(bool(np.all((g[sel] <= -3.0 + tol) & (g[sel] >= -9.0 - tol))),
+                 f"pitch at {a:.0f} m not embedded in a 3-9 per mille descent ({lo:.0f}-{hi:.0f} m)")
     asc_runs = runs(g > 6.0, L)
     longest_asc = max((r[2] for r in asc_runs), default=0.0)
     need(longest_asc <= 4000, f"ascent > 6 per mille of {longest_asc:.0f} m (max 4000)")
@@ -581,7 +642,23 @@ def check(text):
     starts = np.unique(np.clip(np.concatenate([pos, pos - TRAIN_M]), 0, length - TRAIN_M))
     ma = window_avg(pos, z, TRAIN_M, starts)
     ma_up, ma_down = float(ma.max()), float(-ma.min())
-    need(ma_down <= 12.0, f"train-length average descent {ma_down:.2f} > 12 per mille")
+    # every train-length descent within what the dynamic brake holds (DB_FRACTION
+    # of its force) at the lowest limit in the window less the driver's margin
+    seg_lim = lim[:-1]
+    worst_db = (0.0, 0.0, 0.0)  # (descent - hold, start, descent)
+    hold_at = {}
+    for st, avg in zip(starts, ma):
+        if avg >= 0.0:
+            continue
+        sel = (pos[:-1] < st + TRAIN_M) & (pos[1:] > st)
+        v = float(seg_lim[sel].min()) - SPEED_MARGIN_KMH
+        if v not in hold_at:
+            hold_at[v] = hold_grade(v)
+        excess = -avg - hold_at[v]
+        if excess > worst_db[0] or worst_db[1] == 0.0 and worst_db[2] == 0.0:
+            worst_db = (excess, float(st), float(-avg))
+    need(worst_db[0] <= 0.0, f"train-length average descent {worst_db[2]:.2f} per mille at {worst_db[1]:.0f} m "
+                             f"is beyond what {100 * DB_FRACTION:.0f} % of the dynamic brake holds there")
 
     # long severe grades
     s8 = np.arange(0, length - 8000 + 1, 10.0)
@@ -597,7 +674,8 @@ def check(text):
     need(abs(net - NET_RISE_CM / 100.0) <= 10.0, f"net rise {net:.2f} m (want 70 +- 10)")
 
     gentle = float(L[np.abs(g) <= 3.0].sum() / length)
-    need(gentle >= 0.30, f"gentle fraction {gentle:.3f} < 0.30")
+    need(gentle >= 0.15, f"gentle fraction {gentle:.3f} < 0.15")
+    total_fall = float(-np.diff(z)[np.diff(z) < 0].sum())
     for lo, hi in ((0, 3000), (length - 3000, length)):
         sel = (pos[:-1] < hi) & (pos[1:] > lo)
         need(bool(np.all(np.abs(g[sel]) <= 2.0)), f"|grade| > 2 per mille within {lo:.0f}-{hi:.0f} m")
@@ -647,6 +725,7 @@ def check(text):
           ", ".join(f"{a / 1000:.2f} km ({b - a:.0f} m)" for a, b in pitches))
     print(f"  elevation start / end       : {z[0]:.2f} / {z[-1]:.2f} m   (range {z.min():.2f} - {z.max():.2f} m)")
     print(f"  net rise (end - start)      : {net:+.2f} m")
+    print(f"  total fall / total rise     : {total_fall:.2f} m / {total_fall + net:.2f} m")
     print(f"  longest ascent > 6 per mille: {longest_asc:.0f} m")
     print(f"  steepest 5 km ascent        : {a5[k5]:.2f} per mille avg at {s5[k5] / 1000:.2f}-{(s5[k5] + 5000) / 1000:.2f} km")
     print(f"  long descents (8 km avg)    : " +
@@ -655,6 +734,9 @@ def check(text):
     print(f"  min curve radius            : {rmin:.0f} m  ({len(curves)} curves, {n_tight} of 300-400 m)")
     print(f"  curve fraction              : {100 * curve_frac:.1f} % of the route")
     print(f"  max {TRAIN_M} m moving-avg grade : ascending {ma_up:.2f}, descending {ma_down:.2f} per mille")
+    print(f"  dynamic brake holds (at {100 * DB_FRACTION:.0f} %) : {hold_grade(LINE_LIMIT - SPEED_MARGIN_KMH):.2f} per mille at "
+          f"{LINE_LIMIT - SPEED_MARGIN_KMH:.0f} km/h, {hold_grade(DESCENT_LIMIT - SPEED_MARGIN_KMH):.2f} at "
+          f"{DESCENT_LIMIT - SPEED_MARGIN_KMH:.0f} km/h; closest window {-worst_db[0]:.2f} per mille inside")
     lim_len = {v: float(np.sum(actual == v)) for v in (45, 60, 70, 80)}
     print("  speed limit coverage        : " +
           ", ".join(f"{v} km/h {lim_len[v] / 1000:.1f} km" for v in (45, 60, 70, 80)) +
@@ -668,6 +750,9 @@ def main(argv=None):
     ap.add_argument("--output", type=Path, default=DEFAULT_OUTPUT,
                     help="CSV to write (default studies/tdeas_case/route.csv)")
     ap.add_argument("--check", type=Path, metavar="CSV", help="only check an existing route CSV")
+    ap.add_argument("--descent-scale", type=float, default=DEFAULT_SCALE,
+                    help="stretch the long descents by this factor, with the rolling ascents grown to keep the "
+                         f"net rise (the fall study; default {DEFAULT_SCALE:g}, the shipped route)")
     args = ap.parse_args(argv)
 
     if args.check:
@@ -679,6 +764,8 @@ def main(argv=None):
     command = "/usr/bin/python3 scripts/make_tdeas_route.py"
     if args.seed != DEFAULT_SEED:
         command += f" --seed {args.seed}"
+    if args.descent_scale != DEFAULT_SCALE:
+        command += f" --descent-scale {args.descent_scale:g}"
     try:
         out_rel = args.output.resolve().relative_to(REPO)
     except ValueError:
@@ -686,7 +773,7 @@ def main(argv=None):
     if args.output.resolve() != DEFAULT_OUTPUT:
         command += f" --output {out_rel}"
 
-    for attempt, rows in generate(args.seed):
+    for attempt, rows in generate(args.seed, args.descent_scale):
         text = csv_text(rows, command, args.seed)
         buf = io.StringIO()
         with contextlib.redirect_stdout(buf):
