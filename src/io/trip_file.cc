@@ -5,12 +5,14 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <iterator>
 #include <ctime>
 #include <stdexcept>
 #include <utility>
 #include <vector>
 
 #include "io/hdf5_file.h"
+#include "engine/forces.h"
 #include "io/outputs.h"
 
 namespace haulsim::io {
@@ -107,6 +109,11 @@ class SeriesAppender {
 
 
 // 2-D histories, checked for their row count on Commit
+// the terms of /history/energy, named as in /energy
+constexpr const char* kEnergyTerms[] = {"traction",      "dynamic_brake",  "propulsion_resistance",
+                                        "curving_resistance", "air_brake", "gravitational",
+                                        "kinetic",       "draft_gear",     "draft_gear_stored"};
+
 constexpr const char* kHistory2D[] = {"/history/position",      "/history/velocity",
                                       "/history/acceleration",  "/history/brake_cylinder_pressure",
                                       "/history/coupler_force", "/history/coupler_deflection"};
@@ -127,6 +134,13 @@ struct TripFileWriter::Impl {
   H5File* open() const { return ext ? ext : file.get(); }
   // 1-D histories
   std::unique_ptr<SeriesAppender> time, traction, dynamic_brake, speed_limit, lead_front;
+  // the energy ledger so far, Eqs. (7)-(9), one series per term (kEnergyTerms)
+  std::vector<std::unique_ptr<SeriesAppender>> energy;
+  bool have_energy0 = false;
+  double KE0 = 0.0, PE0 = 0.0, U0 = 0.0;
+  // per locomotive: traction and dynamic-brake force (absent without locomotives)
+  std::unique_ptr<RowAppender> loco_traction, loco_dynamic_brake;
+  std::vector<double> loco_row;
   // 2-D histories, in the order of kHistory2D
   std::unique_ptr<RowAppender> position, velocity, acceleration, brake_pressure, coupler_force, deflection;
 
@@ -144,6 +158,9 @@ struct TripFileWriter::Impl {
     brake_pressure.reset();
     coupler_force.reset();
     deflection.reset();
+    energy.clear();
+    loco_traction.reset();
+    loco_dynamic_brake.reset();
   }
 
   // closes everything and removes the partial file unless it was renamed into place
@@ -208,6 +225,42 @@ void TripFileWriter::Init(const TrainModel& m, const TripFileInputs& inputs) {
   f.SetAttr(w.P("/"), "scenario_path", inputs.scenario_path);
 
 
+  // the route, as read (the figures of the trip need it)
+  {
+    std::vector<double> pos, elev, radius, limit;
+    for (const RoutePoint& p : m.route.points()) {
+      pos.push_back(p.position_m);
+      elev.push_back(p.elevation_m);
+      radius.push_back(p.curve_radius_m);
+      limit.push_back(p.speed_limit_mps);
+    }
+    f.WriteVector(w.P("/route/position"), pos, "m");
+    f.WriteVector(w.P("/route/elevation"), elev, "m");
+    f.WriteVector(w.P("/route/curve_radius"), radius, "m");
+    f.WriteVector(w.P("/route/speed_limit"), limit, "m/s");
+  }
+
+  // the locomotives and their full-handle curves (Fig. 9 of [Wu2014])
+  const std::size_t nl = m.locos.size();
+  if (nl > 0) {
+    std::vector<std::int64_t> vehicle;
+    for (std::size_t j = 0; j < nl; ++j) vehicle.push_back(static_cast<std::int64_t>(m.loco_vehicle[j]));
+    f.WriteVectorInt(w.P("/locomotives/vehicle"), vehicle, "1");
+    std::vector<double> speed;
+    for (int k = 0; k <= 130; ++k) speed.push_back(k / 3.6);  // 0 to 130 km/h
+    std::vector<double> tr(nl * speed.size()), db(nl * speed.size());
+    for (std::size_t j = 0; j < nl; ++j) {
+      const double mass = m.mass_kg[m.loco_vehicle[j]];
+      for (std::size_t k = 0; k < speed.size(); ++k) {
+        tr[j * speed.size() + k] = TractiveForce(m.locos[j], mass, 1.0, speed[k]);
+        db[j * speed.size() + k] = DynamicBrakeForce(m.locos[j], mass, 1.0, speed[k]);
+      }
+    }
+    f.WriteVector(w.P("/locomotives/curve_speed"), speed, "m/s");
+    f.WriteMatrix(w.P("/locomotives/traction_curve"), nl, speed.size(), tr, "N");
+    f.WriteMatrix(w.P("/locomotives/dynamic_brake_curve"), nl, speed.size(), db, "N");
+  }
+
   // histories
   w.time = std::make_unique<SeriesAppender>(f, w.P("/history/time"), "s");
   w.position = std::make_unique<RowAppender>(f, w.P(kHistory2D[0]), w.n, "m");
@@ -220,6 +273,13 @@ void TripFileWriter::Init(const TrainModel& m, const TripFileInputs& inputs) {
   w.dynamic_brake = std::make_unique<SeriesAppender>(f, w.P("/history/dynamic_brake_handle"), "1");
   w.speed_limit = std::make_unique<SeriesAppender>(f, w.P("/history/speed_limit"), "m/s");
   w.lead_front = std::make_unique<SeriesAppender>(f, w.P("/history/lead_front_position"), "m");
+  for (const char* term : kEnergyTerms)
+    w.energy.push_back(std::make_unique<SeriesAppender>(f, w.P(std::string("/history/energy/") + term), "J"));
+  if (nl > 0) {
+    w.loco_traction = std::make_unique<RowAppender>(f, w.P("/history/locomotive_traction_force"), nl, "N");
+    w.loco_dynamic_brake = std::make_unique<RowAppender>(f, w.P("/history/locomotive_dynamic_brake_force"), nl, "N");
+    w.loco_row.resize(nl);
+  }
 }
 
 TripFileWriter::~TripFileWriter() = default;
@@ -241,6 +301,32 @@ void TripFileWriter::OnSample(const TrainModel& m, const TrainState& s, const Wo
   w.dynamic_brake->Append(s.controls.dynamic_brake);
   w.speed_limit->Append(m.route.SpeedLimit(s.x[0]));
   w.lead_front->Append(s.x[0] + 0.5 * m.length_m[0]);
+  // the ledger so far: work integrals, and the changes since the first sample (the
+  // start of the trip) of the kinetic, potential and stored gear energy
+  const double KE = KineticEnergy(m, s.v), PE = PotentialEnergy(m, s.x), U = StoredGearEnergy(m, s.x);
+  if (!w.have_energy0) {
+    w.KE0 = KE;
+    w.PE0 = PE;
+    w.U0 = U;
+    w.have_energy0 = true;
+  }
+  const WorkIntegrals& wi = s.work;
+  const double terms[] = {wi.traction,      wi.dynamic_brake, wi.propulsion, wi.curving,  wi.air_brake,
+                          PE - w.PE0,        KE - w.KE0,       wi.gear - (U - w.U0),        U - w.U0};
+  static_assert(std::size(terms) == std::size(kEnergyTerms));
+  for (std::size_t k = 0; k < w.energy.size(); ++k) w.energy[k]->Append(terms[k]);
+  if (w.loco_traction) {
+    for (std::size_t j = 0; j < m.locos.size(); ++j) {
+      const std::size_t i = m.loco_vehicle[j];
+      w.loco_row[j] = TractiveForce(m.locos[j], m.mass_kg[i], s.controls.traction, s.v[i]);
+    }
+    w.loco_traction->Append(w.loco_row.data());
+    for (std::size_t j = 0; j < m.locos.size(); ++j) {
+      const std::size_t i = m.loco_vehicle[j];
+      w.loco_row[j] = DynamicBrakeForce(m.locos[j], m.mass_kg[i], s.controls.dynamic_brake, s.v[i]);
+    }
+    w.loco_dynamic_brake->Append(w.loco_row.data());
+  }
 }
 
 void TripFileWriter::Commit(const TrainModel& m, const TripResult& r) {
@@ -313,6 +399,7 @@ void TripFileWriter::Commit(const TrainModel& m, const TripResult& r) {
   for (SeriesAppender* a : {w.time.get(), w.traction.get(), w.dynamic_brake.get(), w.speed_limit.get(),
                             w.lead_front.get()})
     a->Flush();
+  for (auto& a : w.energy) a->Flush();
   w.CloseHistories();
   for (const char* p : kHistory2D) {
     const std::vector<std::uint64_t> shape = f.Shape(w.P(p));

@@ -237,6 +237,20 @@ TEST_F(Hdf5Test, TripFileWriterCommitWritesTheLayout) {
     EXPECT_EQ(f.Shape("/train/vehicle_type"), (std::vector<std::uint64_t>{n}));
     EXPECT_EQ(f.ReadVector("/train/is_locomotive"), std::vector<double>(n, 0.0));
     EXPECT_TRUE(f.Exists("/controls/time"));
+    // the ledger so far, one series per term: it starts at 0 and ends at /energy
+    for (const char* term : {"traction", "dynamic_brake", "propulsion_resistance", "curving_resistance", "air_brake",
+                             "gravitational", "kinetic", "draft_gear", "draft_gear_stored"}) {
+      const std::string h = std::string("/history/energy/") + term;
+      const std::vector<double> e = f.ReadVector(h);
+      ASSERT_EQ(e.size(), T) << h;
+      EXPECT_EQ(e.front(), 0.0) << h;
+      EXPECT_EQ(e.back(), f.ReadScalar(std::string("/energy/") + term)) << h;
+      EXPECT_EQ(f.ReadAttrString(h, "units"), "J");
+    }
+    EXPECT_LT(f.ReadVector("/history/energy/kinetic").back(), 0.0);  // coasting: it slows
+    EXPECT_EQ(f.ReadVector("/route/position"), (std::vector<double>{0.0, 10000.0}));
+    EXPECT_EQ(f.ReadVector("/route/speed_limit"), (std::vector<double>{20.0, 20.0}));
+    EXPECT_FALSE(f.Exists("/locomotives"));  // no locomotive in this train
     EXPECT_EQ(f.ReadAttrString("/", "scenario_toml"), "a = 1\n");
     EXPECT_EQ(f.ReadAttrString("/", "scenario_resolved_toml"), "a = 1\nb = 2\n");
     EXPECT_EQ(f.ReadAttrString("/", "scenario_path"), "s.toml");
