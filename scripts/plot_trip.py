@@ -13,6 +13,23 @@ Writes
     PREFIX_energy.png            energy ledger (kWh) with % of traction on the bars
     PREFIX_force_deflection.png  only for 2-vehicle trips (impact tests): coupler force
                                  against deflection of connection 0 (hysteresis loop)
+and the set after Figs. 7 to 11 of Wu, Luo & Cole (2014), against distance (km):
+    PREFIX_fig7_route_controls.png  (a) track elevation (m), (b) curvature (1/km),
+                                 (c) controls: traction and dynamic-brake handles, and the
+                                 brake-pipe reduction (kPa)
+    PREFIX_fig8a_speed.png       lead speed against the limit (km/h), air-brake
+                                 applications shaded, the mean grade under the train
+                                 (per mille) on the right axis
+    PREFIX_fig8b_coupler_forces.png  coupler-force envelope per connection (kN) with the
+                                 locomotive positions marked; largest draft and buff
+                                 force in the train against distance
+    PREFIX_fig8c_accelerations.png  largest |acceleration| per vehicle (m/s^2) with the
+                                 locomotives marked; largest and smallest acceleration
+                                 in the train against distance
+    PREFIX_fig9_locomotives.png  each locomotive's tractive and dynamic-brake force (kN)
+                                 against its speed (km/h), over its full-handle curve
+    PREFIX_fig10_energy_history.png  the energy ledger so far (kWh) against distance
+    PREFIX_fig11_energy_composition.png  the composition of the traction energy (%)
 and prints the list of files written. Exits non-zero with a message naming the file and
 the dataset if the trip file is missing, unreadable or lacks a dataset it needs.
 
@@ -159,12 +176,69 @@ class Trip:
         self.env_max_kN = env["connection_max_force"] / 1000.0
         self.env_min_kN = env["connection_min_force"] / 1000.0
 
+        self._read_paper_set(f, n)
         self.deflection_mm = None
         if self.n_vehicles == 2:
             d = self._need(f, DEFLECTION_DATASET)
             if d.shape != (n, 1):
                 raise PlotError(f"{self.path}: {DEFLECTION_DATASET} has shape {d.shape}, expected ({n}, 1)")
             self.deflection_mm = d[:, 0] * 1000.0
+
+    def _optional(self, f, name):
+        return np.asarray(f[name][()], dtype=float) if name in f and isinstance(f[name], h5py.Dataset) else None
+
+    def _read_paper_set(self, f, n):
+        """The datasets of the Fig. 7-11 set (None where the file has none)."""
+        self.route_pos_km = self.route_elev_m = self.route_radius_m = None
+        pos = self._optional(f, "/route/position")
+        if pos is not None:
+            self.route_pos_km = pos / 1000.0
+            self.route_elev_m = self._need(f, "/route/elevation")
+            self.route_radius_m = self._need(f, "/route/curve_radius")
+        self.position_m = self._need(f, "/history/position")
+        self.acceleration = self._need(f, "/history/acceleration")
+        self.velocity = self._need(f, "/history/velocity")
+        self.lengths_m = self._need(f, "/train/length")
+        self.is_loco = self._need(f, "/train/is_locomotive").astype(bool)
+        self.env_accel = self._need(f, "/envelopes/vehicle_max_abs_acceleration")
+        self.cyl_kPa = self._need(f, "/history/brake_cylinder_pressure") / 1000.0
+        ct = self._optional(f, "/controls/time")
+        self.controls_time = ct
+        self.controls_reduction_kPa = None if ct is None else self._need(f, "/controls/brake_reduction") / 1000.0
+        self.controls_emergency = None if ct is None else self._need(f, "/controls/emergency")
+        self.loco_vehicle = self._optional(f, "/locomotives/vehicle")
+        if self.loco_vehicle is not None:
+            self.loco_vehicle = self.loco_vehicle.astype(int)
+            self.curve_speed_kmh = self._need(f, "/locomotives/curve_speed") * 3.6
+            self.traction_curve_kN = self._need(f, "/locomotives/traction_curve") / 1000.0
+            self.db_curve_kN = self._need(f, "/locomotives/dynamic_brake_curve") / 1000.0
+            self.loco_traction_kN = self._need(f, "/history/locomotive_traction_force") / 1000.0
+            self.loco_db_kN = self._need(f, "/history/locomotive_dynamic_brake_force") / 1000.0
+        self.energy_history_J = None
+        if "/history/energy" in f:
+            self.energy_history_J = {name: self._need(f, "/history/energy/" + name)
+                                     for name, _ in ENERGY_COMPONENTS if name != "balance_residual"}
+
+    def reduction_at_samples(self):
+        """Brake-pipe reduction (kPa) in force at each sample (emergency drawn as the
+        full pipe, 600 kPa), from the control changes."""
+        if self.controls_time is None or self.controls_time.size == 0:
+            return np.zeros_like(self.time_s)
+        k = np.searchsorted(self.controls_time, self.time_s, side="right") - 1
+        red = np.where(k >= 0, self.controls_reduction_kPa[np.clip(k, 0, None)], 0.0)
+        emg = np.where(k >= 0, self.controls_emergency[np.clip(k, 0, None)], 0.0)
+        return np.where(emg > 0, 600.0, red)
+
+    def mean_grade_per_mille(self):
+        """Mean grade under the train at each sample (per mille, + rising), from the route
+        elevation at the lead's front and the rear's end."""
+        if self.route_pos_km is None:
+            return None
+        front = self.lead_front_km * 1000.0
+        rear = self.position_m[:, -1] - 0.5 * self.lengths_m[-1]
+        pos = self.route_pos_km * 1000.0
+        zf, zr = np.interp(front, pos, self.route_elev_m), np.interp(rear, pos, self.route_elev_m)
+        return np.where(front > rear, (zf - zr) / np.maximum(front - rear, 1e-9) * 1000.0, 0.0)
 
     def title(self, what):
         status = f"  [{self.status}]" if self.status else ""
@@ -332,6 +406,206 @@ def plot_force_deflection(trip, path, written):
     save(fig, path, written)
 
 
+def shade_applications(ax, x, reduction):
+    """Shades the stretches where the automatic brake is applied."""
+    on = reduction > 0.0
+    first = True
+    i = 0
+    while i < on.size:
+        if on[i]:
+            j = i
+            while j < on.size and on[j]:
+                j += 1
+            ax.axvspan(x[i], x[min(j, on.size - 1)], color="tab:orange", alpha=0.25, lw=0,
+                       label="air brake applied" if first else None)
+            first = False
+            i = j
+        else:
+            i += 1
+
+
+def plot_fig7(trip, path, written):
+    fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(12, 10), sharex=True)
+    if trip.route_pos_km is not None:
+        ax1.plot(trip.route_pos_km, trip.route_elev_m, color="tab:brown", lw=1.2)
+        curv = np.where(trip.route_radius_m > 0, 1000.0 / np.where(trip.route_radius_m > 0, trip.route_radius_m, 1.0), 0.0)
+        ax2.step(trip.route_pos_km, curv, where="post", color="tab:olive", lw=1.0)
+    ax1.set_ylabel("elevation (m)")
+    ax1.set_title(trip.title("Fig. 7 (a) track elevation, (b) curvature, (c) controls"))
+    ax1.grid(True, alpha=0.3)
+    ax2.set_ylabel("curvature 1/R (1/km)")
+    ax2.grid(True, alpha=0.3)
+    x = trip.lead_front_km
+    ax3.plot(x, trip.traction, color="tab:green", lw=1.0, label="traction handle")
+    ax3.plot(x, -trip.dynamic_brake, color="tab:purple", lw=1.0, label="dynamic-brake handle (drawn < 0)")
+    ax3.set_ylabel("handle (−1 to 1)")
+    ax3.set_ylim(-1.08, 1.08)
+    ax3.grid(True, alpha=0.3)
+    ax3b = ax3.twinx()
+    ax3b.plot(x, trip.reduction_at_samples(), color="tab:red", lw=1.0, label="brake-pipe reduction")
+    ax3b.set_ylabel("brake-pipe reduction (kPa)", color="tab:red")
+    ax3b.set_ylim(0, max(180.0, 1.1 * float(np.max(trip.reduction_at_samples()))))
+    h1, l1 = ax3.get_legend_handles_labels()
+    h2, l2 = ax3b.get_legend_handles_labels()
+    ax3.legend(h1 + h2, l1 + l2, loc="lower left", fontsize="small")
+    ax3.set_xlabel("lead front position (km)")
+    fig.tight_layout()
+    save(fig, path, written)
+
+
+def plot_fig8a(trip, path, written):
+    fig, ax = plt.subplots(figsize=(12, 5.5))
+    x = trip.lead_front_km
+    shade_applications(ax, x, trip.reduction_at_samples())
+    ax.plot(x, trip.speed_limit_kmh, color="tab:red", lw=1.2, drawstyle="steps-post", label="speed limit")
+    ax.plot(x, trip.lead_speed_kmh, color="tab:blue", lw=1.2, label="lead speed")
+    ax.set_ylabel("speed (km/h)")
+    ax.set_xlabel("lead front position (km)")
+    ax.set_ylim(0, 1.15 * max(float(np.max(trip.speed_limit_kmh)), float(np.max(trip.lead_speed_kmh)), 1.0))
+    ax.grid(True, alpha=0.3)
+    g = trip.mean_grade_per_mille()
+    handles, labels = ax.get_legend_handles_labels()
+    if g is not None:
+        axg = ax.twinx()
+        axg.plot(x, g, color="0.45", lw=0.8, label="mean grade under the train")
+        axg.axhline(0.0, color="0.6", lw=0.5)
+        axg.set_ylabel("grade (per mille, + rising)", color="0.35")
+        lim = max(1.0, float(np.max(np.abs(g))))
+        axg.set_ylim(-2.2 * lim, 2.2 * lim)
+        h2, l2 = axg.get_legend_handles_labels()
+        handles, labels = handles + h2, labels + l2
+    ax.legend(handles, labels, loc="lower center", fontsize="small", ncol=4)
+    ax.set_title(trip.title("Fig. 8 (a) speed against the limit"))
+    fig.tight_layout()
+    save(fig, path, written)
+
+
+def mark_locomotives(ax, idx):
+    for k, i in enumerate(idx):
+        ax.axvline(i, color="tab:green", lw=1.0, ls=":", label="locomotive" if k == 0 else None)
+
+
+def plot_fig8b(trip, path, written):
+    nc = trip.coupler_kN.shape[1]
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(12, 9))
+    ax1.set_title(trip.title("Fig. 8 (b) coupler forces"))
+    if nc == 0:
+        ax1.text(0.5, 0.5, "single vehicle: no connections", ha="center", va="center", transform=ax1.transAxes)
+        ax2.set_axis_off()
+    else:
+        idx = np.arange(nc)
+        ax1.fill_between(idx, trip.env_min_kN, trip.env_max_kN, color="0.85")
+        ax1.plot(idx, trip.env_max_kN, color="tab:red", lw=1.2, label="largest draft")
+        ax1.plot(idx, trip.env_min_kN, color="tab:blue", lw=1.2, label="largest buff")
+        # a locomotive at vehicle i sits between connections i - 1 and i
+        mark_locomotives(ax1, np.flatnonzero(trip.is_loco) - 0.5)
+        ax1.axhline(0.0, color="0.5", lw=0.6)
+        ax1.set_xlim(-0.5, nc - 0.5)
+        ax1.set_xlabel("connection index (0 = behind the lead vehicle)")
+        ax1.set_ylabel("coupler force (kN)\n+ draft / − buff")
+        ax1.grid(True, alpha=0.3)
+        ax1.legend(loc="best", fontsize="small")
+        x = trip.lead_front_km
+        ax2.plot(x, np.max(trip.coupler_kN, axis=1), color="tab:red", lw=0.8, label="largest draft in the train")
+        ax2.plot(x, np.min(trip.coupler_kN, axis=1), color="tab:blue", lw=0.8, label="largest buff in the train")
+        ax2.axhline(0.0, color="0.5", lw=0.6)
+        ax2.set_xlabel("lead front position (km)")
+        ax2.set_ylabel("coupler force (kN)\n+ draft / − buff")
+        ax2.grid(True, alpha=0.3)
+        ax2.legend(loc="best", fontsize="small")
+    fig.tight_layout()
+    save(fig, path, written)
+
+
+def plot_fig8c(trip, path, written):
+    n = trip.n_vehicles
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(12, 9))
+    ax1.set_title(trip.title("Fig. 8 (c) vehicle accelerations"))
+    ax1.bar(np.arange(n), trip.env_accel, color=np.where(trip.is_loco, "tab:green", "tab:gray"), width=0.8)
+    mark_locomotives(ax1, np.flatnonzero(trip.is_loco))
+    ax1.set_xlim(-0.5, n - 0.5)
+    ax1.set_xlabel("vehicle index (0 = lead)")
+    ax1.set_ylabel("largest |acceleration| (m/s²)")
+    ax1.grid(True, axis="y", alpha=0.3)
+    ax1.legend(loc="best", fontsize="small")
+    x = trip.lead_front_km
+    ax2.plot(x, np.max(trip.acceleration, axis=1), color="tab:red", lw=0.7, label="largest in the train")
+    ax2.plot(x, np.min(trip.acceleration, axis=1), color="tab:blue", lw=0.7, label="smallest in the train")
+    ax2.axhline(0.0, color="0.5", lw=0.6)
+    ax2.set_xlabel("lead front position (km)")
+    ax2.set_ylabel("acceleration (m/s²)")
+    ax2.grid(True, alpha=0.3)
+    ax2.legend(loc="best", fontsize="small")
+    fig.tight_layout()
+    save(fig, path, written)
+
+
+def plot_fig9(trip, path, written):
+    nl = trip.loco_vehicle.size
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.5), sharey=False)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for ax, curve, hist, name in ((axes[0], trip.traction_curve_kN, trip.loco_traction_kN, "tractive"),
+                                  (axes[1], trip.db_curve_kN, trip.loco_db_kN, "dynamic-brake")):
+        ax.plot(trip.curve_speed_kmh, curve[0], color="k", lw=1.5, label="full-handle curve (locomotive 0)")
+        for j in range(nl):
+            v = trip.velocity[:, trip.loco_vehicle[j]] * 3.6
+            used = hist[:, j] > 0.0
+            ax.scatter(v[used], hist[used, j], s=3, color=colors[j % len(colors)], alpha=0.5,
+                       label=f"locomotive {j} (vehicle {trip.loco_vehicle[j]})")
+        ax.set_xlabel("locomotive speed (km/h)")
+        ax.set_ylabel(f"{name} force (kN)")
+        ax.set_xlim(0, max(10.0, 1.1 * float(np.max(trip.velocity) * 3.6)))
+        ax.set_ylim(0, 1.1 * max(1.0, float(np.max(curve))))
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize="small", markerscale=3)
+    fig.suptitle(trip.title("Fig. 9 locomotive tractive and dynamic-brake forces"))
+    fig.tight_layout()
+    save(fig, path, written)
+
+
+def plot_fig10(trip, path, written):
+    fig, ax = plt.subplots(figsize=(12, 6))
+    x = trip.lead_front_km
+    for name, label in ENERGY_COMPONENTS:
+        if name in trip.energy_history_J:
+            ax.plot(x, trip.energy_history_J[name] / 3.6e6, lw=1.3, label=label)
+    ax.axhline(0.0, color="0.5", lw=0.6)
+    ax.set_xlabel("lead front position (km)")
+    ax.set_ylabel("energy so far (kWh)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left", fontsize="small")
+    ax.set_title(trip.title("Fig. 10 energy components over the trip"))
+    fig.tight_layout()
+    save(fig, path, written)
+
+
+def plot_fig11(trip, path, written):
+    """The traction energy's destinations as shares of it (terms of the ledger
+    other than traction; negative terms, energy returned, are listed beside)."""
+    e = trip.energy_J
+    traction = e["traction"]
+    fig, ax = plt.subplots(figsize=(11, 7))
+    if traction <= 0.0:
+        ax.text(0.5, 0.5, "no traction work in this trip", ha="center", va="center", transform=ax.transAxes)
+        ax.set_axis_off()
+    else:
+        parts = [(label, e[name]) for name, label in ENERGY_COMPONENTS[1:] if name != "balance_residual"]
+        pos = [(label, v) for label, v in parts if v > 0.0]
+        neg = [(label, v) for label, v in parts if v < 0.0]
+        vals = np.array([v for _, v in pos])
+        labels = [f"{label}\n{100 * v / traction:.3g} %  ({v / 3.6e6:,.0f} kWh)" for label, v in pos]
+        wedges, _ = ax.pie(vals, startangle=90, counterclock=False, wedgeprops={"edgecolor": "w"})
+        ax.legend(wedges, labels, loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize="small")
+        note = f"traction {traction / 3.6e6:,.1f} kWh = 100 %"
+        if neg:
+            note += "; returned: " + ", ".join(f"{label} {100 * v / traction:.3g} %" for label, v in neg)
+        ax.set_xlabel(note, fontsize="small")
+        ax.set_aspect("equal")
+    ax.set_title(trip.title("Fig. 11 energy composition (% of traction)"))
+    fig.tight_layout()
+    save(fig, path, written)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog=PROG, description="Plot a haulsim trip HDF5 file to PNGs.")
     ap.add_argument("trip", help="trip HDF5 file written by `haulsim run -o`")
@@ -353,6 +627,15 @@ def main(argv=None):
         plot_energy(trip, prefix + "_energy.png", written)
         if trip.n_vehicles == 2:
             plot_force_deflection(trip, prefix + "_force_deflection.png", written)
+        plot_fig7(trip, prefix + "_fig7_route_controls.png", written)
+        plot_fig8a(trip, prefix + "_fig8a_speed.png", written)
+        plot_fig8b(trip, prefix + "_fig8b_coupler_forces.png", written)
+        plot_fig8c(trip, prefix + "_fig8c_accelerations.png", written)
+        if trip.loco_vehicle is not None and trip.loco_vehicle.size > 0:
+            plot_fig9(trip, prefix + "_fig9_locomotives.png", written)
+        if trip.energy_history_J is not None:
+            plot_fig10(trip, prefix + "_fig10_energy_history.png", written)
+        plot_fig11(trip, prefix + "_fig11_energy_composition.png", written)
     except PlotError as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 1
