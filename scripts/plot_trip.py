@@ -17,7 +17,8 @@ and the set after Figs. 7 to 11 of Wu, Luo & Cole (2014), against distance (km):
     PREFIX_fig7_route_controls.png  (a) track elevation (m), (b) curvature (1/km),
                                  (c) controls: traction and dynamic-brake handles, and the
                                  brake-pipe reduction (kPa)
-    PREFIX_fig8a_speed.png       lead speed against the limit (km/h), air-brake
+    PREFIX_fig8a_speed.png       lead speed against the limit and the automatic
+                                 driver's target (km/h), air-brake
                                  applications shaded, the mean grade under the train
                                  (per mille) on the right axis
     PREFIX_fig8b_coupler_forces.png  coupler-force envelope per connection (kN) with the
@@ -202,6 +203,8 @@ class Trip:
         self.is_loco = self._need(f, "/train/is_locomotive").astype(bool)
         self.env_accel = self._need(f, "/envelopes/vehicle_max_abs_acceleration")
         self.cyl_kPa = self._need(f, "/history/brake_cylinder_pressure") / 1000.0
+        tg = self._optional(f, "/history/target_speed")
+        self.target_kmh = None if tg is None or not np.any(np.isfinite(tg)) else tg * 3.6
         ct = self._optional(f, "/controls/time")
         self.controls_time = ct
         self.controls_reduction_kPa = None if ct is None else self._need(f, "/controls/brake_reduction") / 1000.0
@@ -458,6 +461,8 @@ def plot_fig8a(trip, path, written):
     x = trip.lead_front_km
     shade_applications(ax, x, trip.reduction_at_samples())
     ax.plot(x, trip.speed_limit_kmh, color="tab:red", lw=1.2, drawstyle="steps-post", label="speed limit")
+    if trip.target_kmh is not None:
+        ax.plot(x, trip.target_kmh, color="tab:cyan", lw=0.9, ls="--", label="driver's target")
     ax.plot(x, trip.lead_speed_kmh, color="tab:blue", lw=1.2, label="lead speed")
     ax.set_ylabel("speed (km/h)")
     ax.set_xlabel("lead front position (km)")
@@ -474,7 +479,7 @@ def plot_fig8a(trip, path, written):
         axg.set_ylim(-2.2 * lim, 2.2 * lim)
         h2, l2 = axg.get_legend_handles_labels()
         handles, labels = handles + h2, labels + l2
-    ax.legend(handles, labels, loc="lower center", fontsize="small", ncol=4)
+    ax.legend(handles, labels, loc="lower center", fontsize="small", ncol=5)
     ax.set_title(trip.title("Fig. 8 (a) speed against the limit"))
     fig.tight_layout()
     save(fig, path, written)

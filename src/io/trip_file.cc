@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <iterator>
+#include <limits>
 #include <ctime>
 #include <stdexcept>
 #include <utility>
@@ -133,7 +134,7 @@ struct TripFileWriter::Impl {
   }
   H5File* open() const { return ext ? ext : file.get(); }
   // 1-D histories
-  std::unique_ptr<SeriesAppender> time, traction, dynamic_brake, speed_limit, lead_front;
+  std::unique_ptr<SeriesAppender> time, traction, dynamic_brake, speed_limit, lead_front, target;
   // the energy ledger so far, Eqs. (7)-(9), one series per term (kEnergyTerms)
   std::vector<std::unique_ptr<SeriesAppender>> energy;
   bool have_energy0 = false;
@@ -152,6 +153,7 @@ struct TripFileWriter::Impl {
     dynamic_brake.reset();
     speed_limit.reset();
     lead_front.reset();
+    target.reset();
     position.reset();
     velocity.reset();
     acceleration.reset();
@@ -273,6 +275,7 @@ void TripFileWriter::Init(const TrainModel& m, const TripFileInputs& inputs) {
   w.dynamic_brake = std::make_unique<SeriesAppender>(f, w.P("/history/dynamic_brake_handle"), "1");
   w.speed_limit = std::make_unique<SeriesAppender>(f, w.P("/history/speed_limit"), "m/s");
   w.lead_front = std::make_unique<SeriesAppender>(f, w.P("/history/lead_front_position"), "m");
+  w.target = std::make_unique<SeriesAppender>(f, w.P("/history/target_speed"), "m/s");
   for (const char* term : kEnergyTerms)
     w.energy.push_back(std::make_unique<SeriesAppender>(f, w.P(std::string("/history/energy/") + term), "J"));
   if (nl > 0) {
@@ -301,6 +304,10 @@ void TripFileWriter::OnSample(const TrainModel& m, const TrainState& s, const Wo
   w.dynamic_brake->Append(s.controls.dynamic_brake);
   w.speed_limit->Append(m.route.SpeedLimit(s.x[0]));
   w.lead_front->Append(s.x[0] + 0.5 * m.length_m[0]);
+  // the automatic driver's target (NaN in the other modes, and before its first update)
+  w.target->Append(m.driving.mode == DrivingMode::kAuto && !s.driver.plan.v_mps.empty()
+                       ? s.driver.target_mps
+                       : std::numeric_limits<double>::quiet_NaN());
   // the ledger so far: work integrals, and the changes since the first sample (the
   // start of the trip) of the kinetic, potential and stored gear energy
   const double KE = KineticEnergy(m, s.v), PE = PotentialEnergy(m, s.x), U = StoredGearEnergy(m, s.x);
@@ -397,7 +404,7 @@ void TripFileWriter::Commit(const TrainModel& m, const TripResult& r) {
   // (RowAppender flushes in its destructor, which cannot report)
   const std::size_t rows = w.time->rows();
   for (SeriesAppender* a : {w.time.get(), w.traction.get(), w.dynamic_brake.get(), w.speed_limit.get(),
-                            w.lead_front.get()})
+                            w.lead_front.get(), w.target.get()})
     a->Flush();
   for (auto& a : w.energy) a->Flush();
   w.CloseHistories();

@@ -1,7 +1,9 @@
 // Whole-trip checks on the TDEAS case study (studies/tdeas_case/trip.toml).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 #include <filesystem>
 
 #include "engine/units.h"
@@ -14,9 +16,21 @@ namespace {
 
 const std::string kTrip = std::string(HAULSIM_SOURCE_DIR) + "/studies/tdeas_case/trip.toml";
 
+// the lead's speed against the automatic driver's target, every sample
+struct TargetRecorder : TripObserver {
+  std::vector<double> t, v, target;
+  void OnSample(const TrainModel&, const TrainState& s, const Workspace&) override {
+    if (s.driver.plan.v_mps.empty()) return;  // before the driver's first update
+    t.push_back(s.t_s);
+    v.push_back(s.v[0]);
+    target.push_back(s.driver.target_mps);
+  }
+};
+
 TEST(Trip, WholeTripEnergyLedgerCloses) {
   const io::Scenario sc = io::LoadScenario(kTrip);
-  const TripResult r = RunTrip(sc.model);
+  TargetRecorder rec;
+  const TripResult r = RunTrip(sc.model, &rec);
   ASSERT_EQ(r.status, TripStatus::kStopped) << r.message;
   const EnergyLedger& e = r.energy;
   // the trip covers the route and does real work
@@ -37,6 +51,13 @@ TEST(Trip, WholeTripEnergyLedgerCloses) {
   EXPECT_EQ(r.summary.air_applications, 1);  // the final stop
   EXPECT_GT(e.air_brake, 0.0);
   EXPECT_LE(r.summary.max_overspeed_mps, 0.0);  // never above the limit
+  // and within a few km/h of its target until the final stop (the target is the
+  // limit less 5 km/h; below it the locomotives may lack the power on an ascent)
+  ASSERT_GT(rec.t.size(), 1000u);
+  double worst = -1e9;
+  for (std::size_t k = 0; k < rec.t.size(); ++k)
+    if (rec.t[k] < r.summary.last_application_time_s) worst = std::max(worst, rec.v[k] - rec.target[k]);
+  EXPECT_LT(worst, units::KmhToMps(4.0)) << "the lead ran " << worst * 3.6 << " km/h above the target";
 }
 
 TEST(Trip, RecordedControlsReplayExactly) {
