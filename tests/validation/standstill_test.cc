@@ -54,8 +54,11 @@ TEST(Standstill, BrakedTrainStandsStillOnAGrade) {
     ASSERT_EQ(rec.t.size(), 401u);  // ran to 400 s
     // at rest by 100 s; then 300 s standing: no vehicle moves 0.1 mm, no velocity
     EXPECT_LT(LargestMove(rec, 100, 400), 1e-4) << grade << " per mille";
-    for (std::size_t k = 100; k <= 400; ++k)
+    // and its state agrees: no velocity, no acceleration, at every sample
+    for (std::size_t k = 100; k <= 400; ++k) {
       for (double v : rec.v[k]) ASSERT_EQ(v, 0.0) << grade << " per mille, t = " << rec.t[k];
+      for (double a : rec.a[k]) ASSERT_EQ(a, 0.0) << grade << " per mille, t = " << rec.t[k];
+    }
     EXPECT_LT(std::abs(r.energy.balance_residual), 1e-6 * r.energy.LargestComponent());
   }
 }
