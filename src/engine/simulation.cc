@@ -112,7 +112,8 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
     double drive = (i > 0 ? coupler[i - 1] : 0.0) - (i < nc ? coupler[i] : 0.0);
     const Route::Track track = m.route.TrackAt(x[i], route_hint[i]);
     drive += GravityForce(k.resistance, track.grade);
-    // traction and dynamic brake (forward travel is +x; DB opposes motion)
+    // traction and dynamic brake: the reverser is set for forward travel (+x), so
+    // traction pushes forwards even on a train rolling back; DB opposes motion
     const int l = loco_index[i];
     if (l >= 0) {
       const double mass = k.resistance.mass_kg;
@@ -120,8 +121,8 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
       const double Ft = TractiveForce(lp, mass, c.traction, vi);
       const double Fdb = DynamicBrakeForce(lp, mass, c.dynamic_brake, vi);
       const double dir = vi >= 0.0 ? 1.0 : -1.0;
-      drive += Ft * dir - Fdb * dir;
-      p.traction += Ft * speed;
+      drive += Ft - Fdb * dir;
+      p.traction += Ft * vi;  // < 0 while rolling back against it
       p.dynamic_brake += Fdb * speed;
     }
     // air brake: cylinder pressure from the fitted model, Eqs. (2)-(6); locomotives

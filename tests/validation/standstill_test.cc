@@ -10,6 +10,7 @@
 #include <fstream>
 #include <string>
 
+#include "engine/forces.h"
 #include "io/scenario.h"
 #include "validation/test_models.h"
 
@@ -88,6 +89,8 @@ TEST(Standstill, ReleasedAboveTheStartingResistanceStarts) {
 }
 
 
+double w_start(const VehicleType& t, double mass) { return t.starting_resistance_ratio * mass * units::kGravity_mps2; }
+
 // One wagon held on a 5 per mille descent by an emergency application, released at
 // t_r. Its static limit is the starting resistance (3.5 N/kN) plus the shoe friction
 // at rest, BrakeForce(p, 0), with the cylinder falling by the release form of Eq. (6):
@@ -148,6 +151,43 @@ TEST(Standstill, ReleasedWagonBreaksAwayAtThePredictedInstant) {
   EXPECT_LT(rec.v[k_move][0], 2.0 * std::abs(a_start) * (rec.t[k_move] - t_pred) + 1e-6);
   std::printf("breakaway: predicted %.4f s, first motion in the sample at %.2f s\n", t_pred, rec.t[k_move]);
   EXPECT_LT(std::abs(r.energy.balance_residual), 1e-6 * r.energy.LargestComponent());
+}
+
+
+// A locomotive whose traction cannot hold it on a 20 per mille ascent rolls back, and
+// its traction still pushes forwards (the reverser is set for forward travel): while
+// it rolls back, m a = -m g i + F_t + R(|v|), R the Davis resistance opposing the
+// motion. (A traction that followed the motion would push it down the hill.)
+TEST(Standstill, TractionPushesForwardsOnALocomotiveRollingBack) {
+  const double mass = 100e3, grade = 20e-3, Ft = 10e3;
+  VehicleType loco = testing::Wagon(mass);
+  loco.kind = VehicleKind::kLocomotive;
+  loco.loco.traction = ForceEnvelope{Ft, 4.8e6, 0.0, {}};
+  loco.loco.notches = 0;
+  TrainModel m = AssembleTrain({loco}, {0}, {}, testing::LevelRoute(5000.0, grade));
+  m.initial.front_position_m = 2000.0;
+  m.initial.speed_mps = {0.0};
+  Controls full;
+  full.traction = 1.0;
+  m.driving.mode = DrivingMode::kSchedule;
+  m.driving.schedule = ControlSchedule(ScheduleAxis::kTime, {0.0, 60.0}, {full, full});
+  m.solver.output_interval_s = 1.0;
+  m.solver.max_time_s = 60.0;
+  Validate(m);
+  ASSERT_GT(mass * units::kGravity_mps2 * grade - Ft, w_start(loco, mass));
+  testing::Recorder rec;
+  const TripResult r = RunTrip(m, &rec);
+  ASSERT_NE(r.status, TripStatus::kDiverged) << r.message;
+  ASSERT_LT(rec.v.back()[0], -0.5);  // it rolled back
+  for (std::size_t k = 10; k < rec.t.size(); ++k) {
+    const double v = rec.v[k][0];
+    ASSERT_LT(v, 0.0);
+    const double want = (GravityForce(mass, grade) + Ft + PropulsionResistance(loco.davis, mass, std::abs(v))) / mass;
+    EXPECT_NEAR(rec.a[k][0], want, 1e-9) << "t = " << rec.t[k];
+  }
+  EXPECT_LT(r.energy.traction, 0.0);  // the train did work against its traction
+  // the ledger closes to the integration error (1.3e-5 on the whole case-study trip)
+  EXPECT_LT(std::abs(r.energy.balance_residual), 1e-5 * r.energy.LargestComponent());
 }
 
 }  // namespace
