@@ -50,10 +50,13 @@ int main(int argc, char** argv) {
   merge_cmd->add_flag("--allow-missing", merge_allow, "merge even if some runs are in no part");
   merge_cmd->add_flag("-q,--quiet", merge_quiet, "no messages");
 
-  std::string stats_file, stats_csv;
-  CLI::App* stats_cmd = app.add_subcommand("stats", "recompute /statistics and /sensitivity of a sweep file and print them");
+  std::string stats_file;
+  haulsim::sweep::StatsOptions stats_opt;
+  CLI::App* stats_cmd = app.add_subcommand(
+      "stats", "compute and print the statistics and sensitivity of a sweep file (read-only unless --write)");
   stats_cmd->add_option("file", stats_file, "sweep HDF5 file (the contract layout)")->required()->check(CLI::ExistingFile);
-  stats_cmd->add_option("--csv", stats_csv, "also write one CSV per table into this directory");
+  stats_cmd->add_option("--csv", stats_opt.csv_dir, "also write one CSV per table into this directory");
+  stats_cmd->add_flag("--write", stats_opt.write, "also store /statistics and /sensitivity in the file (replacing them)");
 
   haulsim::app::CalibrateArgs cal;
   CLI::App* cal_cmd = app.add_subcommand("calibrate", "fit the draft gear or the air brake to measured tests (Ceres)");
@@ -103,7 +106,7 @@ int main(int argc, char** argv) {
   if (*merge_cmd) return haulsim::sweep::MergeSweeps(merge_out, merge_parts, merge_allow, merge_quiet);
   if (*stats_cmd) {
     try {
-      return haulsim::sweep::ComputeStatistics(stats_file, stats_csv, true);
+      return haulsim::sweep::ComputeStatistics(stats_file, stats_opt);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "error: %s: %s\n", stats_file.c_str(), e.what());
       return 2;

@@ -141,6 +141,9 @@ void WriteSkeleton(const RunPlan& plan, const std::string& path, const std::stri
       const auto& names = plan.study.parameters[plan.layout_param].layouts;
       for (std::size_t r = 0; r < N; ++r) lay[r] = names[static_cast<std::size_t>(plan.values[r * P + plan.layout_param])];
       f.WriteStrings("/design/layout", lay, "1");
+      // which column is the category, and its values in the study's order (for stats)
+      f.SetAttrStrings("/design/layout", "parameter", {plan.names[static_cast<std::size_t>(plan.layout_param)]});
+      f.SetAttrStrings("/design/layout", "values", names);
     }
     f.WriteVectorInt("/runs/status", std::vector<std::int64_t>(N, 0), "1");
     f.SetAttr("/runs/status", "meaning", "0 pending, 1 done, -1 failed");

@@ -15,6 +15,7 @@
 //    collinear parameters) rather than an arbitrary number.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -40,8 +41,11 @@ struct MorrisIndices {
   std::size_t trajectories_used = 0, trajectories_dropped = 0;
 };
 // x: rows x P design values (rows = r (P + 1)); y: outputs.
+// categorical[i]: parameter i is a category (the layout); its elementary effect is the
+// unsigned change of y when it changes (its index order means nothing), and its
+// sigma is NaN.
 MorrisIndices MorrisEffects(const std::vector<double>& x, const std::vector<double>& y, const std::vector<bool>& ok,
-                            int P);
+                            int P, const std::vector<bool>& categorical = {});
 
 double Pearson(const std::vector<double>& a, const std::vector<double>& b);
 double Spearman(const std::vector<double>& a, const std::vector<double>& b);
@@ -64,8 +68,57 @@ struct SrcFit {
 SrcFit StandardisedRegression(const std::vector<double>& x, const std::vector<double>& y, int P);
 std::vector<double> Src(const std::vector<double>& x, const std::vector<double>& y, int P);  // its beta
 
-// Recomputes /statistics and /sensitivity of a sweep file; prints tables to `out`
-// and, if csv_dir is not empty, one CSV per table. Returns the process exit code.
+// --- for engineers' tables ---------------------------------------------------------
+// The unit a quantity stored in `si_unit` is shown and written in, and its factor
+// (shown = stored / factor): the unit of the first study limit on the output if it
+// has one (limit_unit, as written: "kN", "g", "MJ"), else N -> kN, J -> kWh,
+// m/s^2 -> g, Pa -> kPa, m/s -> km/h; m, s and anything else stay as stored.
+struct DisplayUnit {
+  std::string unit;
+  double factor = 1.0;
+};
+DisplayUnit DisplayUnitFor(const std::string& si_unit, const std::string& limit_unit = "");
+
+// The decimals (fixed notation) that give `spread` (a std or a range, > 0) three
+// significant digits, so every value of a row printed with them shows the spread; at
+// most 17 significant digits for a value of size `magnitude`. -1 when spread is not a
+// positive finite number (then FormatRowValue falls back to 6 significant digits).
+int DecimalsForSpread(double spread, double magnitude);
+// v with `decimals` decimals, or %.6g when decimals < 0; "nan" for NaN.
+std::string FormatRowValue(double v, int decimals);
+
+// Whether the sample of n supports the p-quantile: n min(p, 1 - p) >= 1, i.e. at least
+// one observation is expected beyond it on its far side (p1 and p99 need n >= 100,
+// p5 and p95 n >= 20, p25 and p75 n >= 4, the median n >= 2). Outside it the type-7
+// quantile is an interpolation between the extreme values.
+bool QuantileSupported(double p, std::size_t n);
+
+// Upper tail of the chi-square distribution with df degrees of freedom: P(X > x).
+double ChiSquareSurvival(double x, double df);
+// Kruskal-Wallis test of whether groups differ in location: H with the tie
+// correction, df = groups - 1 (groups with no value do not count), p from the
+// chi-square approximation. group[i] in [0, G) labels y[i]. NaN for H and p when
+// fewer than two groups have values, or all values are tied.
+struct KruskalWallisResult {
+  double H = NAN, p_value = NAN;
+  int df = 0;
+  std::size_t n = 0;
+};
+KruskalWallisResult KruskalWallis(const std::vector<double>& y, const std::vector<int>& group);
+// The correlation ratio eta^2 = between-group sum of squares / total sum of squares,
+// in [0, 1]; NaN when y is constant or empty.
+double EtaSquared(const std::vector<double>& y, const std::vector<int>& group);
+
+struct StatsOptions {
+  std::string csv_dir;  // if not empty: one CSV per table here
+  bool print = true;    // print the tables to stdout
+  bool write = false;   // store /statistics and /sensitivity in the file
+};
+// Computes the statistics of a sweep file from /design and /results. The file is
+// opened read-only; only with write = true is it reopened to replace /statistics and
+// /sensitivity. Returns the process exit code.
+int ComputeStatistics(const std::string& path, const StatsOptions& options);
+// As sweep and merge call it: writes the file, prints if `print`.
 int ComputeStatistics(const std::string& path, const std::string& csv_dir, bool print);
 
 }  // namespace haulsim::sweep
