@@ -6,6 +6,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
 
 #include "io/hdf5_file.h"
 #include "sweep/design.h"
@@ -336,6 +339,312 @@ TEST(Correlation, StatsWritesNanSrcAndSaysWhy) {
             std::string::npos)
       << printed;
   fs::remove(path);
+}
+
+// --- statistics that engineers read ----------------------------------------------------
+
+TEST(KruskalWallis, SeparatedGroupsMatchTheClosedForm) {
+  // ranks 1..9 in three groups of three: mean ranks 2, 5, 8;
+  // H = 12 / (9 * 10) * 3 (2^2 + 5^2 + 8^2) - 3 * 10 = 7.2; df = 2, p = exp(-H / 2)
+  const std::vector<double> y = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+  const std::vector<int> g = {0, 0, 0, 1, 1, 1, 2, 2, 2};
+  const KruskalWallisResult kw = KruskalWallis(y, g);
+  EXPECT_NEAR(kw.H, 7.2, 1e-12);
+  EXPECT_EQ(kw.df, 2);
+  EXPECT_EQ(kw.n, 9u);
+  EXPECT_NEAR(kw.p_value, std::exp(-3.6), 1e-12);
+  // H depends on ranks only: a monotone transform and a relabelling of the groups keep it
+  std::vector<double> ty;
+  for (double v : y) ty.push_back(std::exp(v) - 1000.0);
+  EXPECT_NEAR(KruskalWallis(ty, g).H, 7.2, 1e-12);
+  EXPECT_NEAR(KruskalWallis(y, {2, 2, 2, 0, 0, 0, 1, 1, 1}).H, 7.2, 1e-12);
+  // eta^2: group means 2, 5, 8 about 5: SSB = 3 (9 + 0 + 9) = 54 of SST = 60
+  EXPECT_NEAR(EtaSquared(y, g), 0.9, 1e-12);
+}
+
+TEST(KruskalWallis, TiesAreCorrected) {
+  // A = {1, 2, 2}, B = {2, 3, 4}: ranks 1, 3, 3 | 3, 5, 6 (the three 2s share rank 3);
+  // uncorrected H = 12 / 42 (7^2 / 3 + 14^2 / 3) - 21 = 7/3; one tie group of t = 3:
+  // C = 1 - (27 - 3) / (216 - 6) = 186 / 210; H = (7/3) / C; df = 1, p = erfc(sqrt(H / 2))
+  const KruskalWallisResult kw = KruskalWallis({1, 2, 2, 2, 3, 4}, {0, 0, 0, 1, 1, 1});
+  const double H = (7.0 / 3.0) / (186.0 / 210.0);
+  EXPECT_NEAR(kw.H, H, 1e-12);
+  EXPECT_EQ(kw.df, 1);
+  EXPECT_NEAR(kw.p_value, std::erfc(std::sqrt(H / 2)), 1e-12);
+  // undefined: one group only, or every value tied
+  EXPECT_TRUE(std::isnan(KruskalWallis({1, 2, 3}, {0, 0, 0}).H));
+  EXPECT_TRUE(std::isnan(KruskalWallis({5, 5, 5, 5}, {0, 0, 1, 1}).H));
+  // a group with no values does not count: labels 0 and 2 of three
+  const KruskalWallisResult two = KruskalWallis({1, 2, 3, 4, 5, 6}, {0, 0, 0, 2, 2, 2});
+  EXPECT_EQ(two.df, 1);
+  // n = 6, mean ranks 2 and 5: H = 12 / 42 (6^2 / 3 * 3 ... ) = 12/42 (36 + 225) / 3 - 21
+  EXPECT_NEAR(two.H, 12.0 / 42.0 * (36.0 + 225.0) / 3.0 - 21.0, 1e-12);
+}
+
+TEST(KruskalWallis, ChiSquareTailMatchesClosedForms) {
+  for (double x : {1e-6, 0.3, 1.0, 2.5, 7.0, 20.0, 60.0}) {
+    EXPECT_NEAR(ChiSquareSurvival(x, 2), std::exp(-x / 2), 1e-14 + 1e-12 * std::exp(-x / 2)) << x;
+    EXPECT_NEAR(ChiSquareSurvival(x, 1), std::erfc(std::sqrt(x / 2)), 1e-14 + 1e-10 * std::erfc(std::sqrt(x / 2))) << x;
+    EXPECT_NEAR(ChiSquareSurvival(x, 4), std::exp(-x / 2) * (1 + x / 2), 1e-14 + 1e-10 * std::exp(-x / 2) * (1 + x / 2))
+        << x;
+  }
+  EXPECT_DOUBLE_EQ(ChiSquareSurvival(0.0, 3), 1.0);
+}
+
+TEST(EtaSquared, Invariants) {
+  std::vector<double> y;
+  std::vector<int> g;
+  for (int i = 0; i < 60; ++i) {
+    g.push_back(i % 3);
+    y.push_back(3.0 * (i % 3) + std::sin(1.7 * i));  // groups differ, with spread inside
+  }
+  const double e = EtaSquared(y, g);
+  EXPECT_GT(e, 0.0);
+  EXPECT_LT(e, 1.0);
+  // invariant under an affine change of units and under relabelling the groups
+  std::vector<double> y2;
+  for (double v : y) y2.push_back(-1e3 * v + 7e8);
+  EXPECT_NEAR(EtaSquared(y2, g), e, 1e-9);
+  std::vector<int> g2;
+  for (int k : g) g2.push_back((k + 1) % 3);
+  EXPECT_NEAR(EtaSquared(y, g2), e, 1e-14);
+  // 1 when each group is constant (and they differ), 0 when the group means are equal
+  std::vector<double> step, centred;
+  for (int i = 0; i < 60; ++i) {
+    step.push_back(g[i] * 2.0);
+    centred.push_back(i % 3 == 0 ? 0.0 : (i % 6 < 3 ? 1.0 : -1.0));  // groups 1, 2: +-1 alternating, mean 0
+  }
+  EXPECT_NEAR(EtaSquared(step, g), 1.0, 1e-14);
+  EXPECT_NEAR(EtaSquared(centred, g), 0.0, 1e-14);
+  // two groups: the squared point-biserial (Pearson) correlation with the indicator
+  std::vector<double> ind, yb;
+  std::vector<int> gb;
+  for (int i = 0; i < 40; ++i) {
+    gb.push_back(i % 2);
+    ind.push_back(i % 2);
+    yb.push_back(i % 2 + std::cos(0.9 * i));
+  }
+  EXPECT_NEAR(EtaSquared(yb, gb), Pearson(ind, yb) * Pearson(ind, yb), 1e-12);
+  EXPECT_TRUE(std::isnan(EtaSquared({2, 2, 2}, {0, 1, 1})));
+}
+
+TEST(Digits, EveryRowShowsItsSpread) {
+  // the case: a kinetic energy of -2.76543e9 J that varies by tens of joules
+  std::vector<double> v;
+  for (int i = 0; i < 64; ++i) v.push_back((-2.76543e9 + 69.0 * std::fmod(i * 0.6180339887, 1.0)) / 3.6e6);  // kWh
+  double m = 0;
+  for (double x : v) m += x;
+  m /= 64;
+  double s = 0;
+  for (double x : v) s += (x - m) * (x - m);
+  const double sd = std::sqrt(s / 63);
+  const int d = DecimalsForSpread(sd, 768.2);
+  const std::string q5 = FormatRowValue(Quantile(v, 0.05), d), q50 = FormatRowValue(Quantile(v, 0.5), d),
+                    q95 = FormatRowValue(Quantile(v, 0.95), d);
+  EXPECT_NE(q5, q50);
+  EXPECT_NE(q50, q95);
+  // the std printed with the row's decimals keeps three significant digits
+  const double sd_printed = std::stod(FormatRowValue(sd, d));
+  EXPECT_NEAR(sd_printed, sd, 0.005 * sd);
+  // the old %.6g printed these identically
+  char a[32], b[32];
+  std::snprintf(a, sizeof a, "%.6g", Quantile(v, 0.05) * 3.6e6);
+  std::snprintf(b, sizeof b, "%.6g", Quantile(v, 0.95) * 3.6e6);
+  EXPECT_STREQ(a, b);
+  // forces in kN with a std of about 100 kN: whole... one decimal
+  EXPECT_EQ(DecimalsForSpread(101.8, 747.0), 0);
+  EXPECT_EQ(DecimalsForSpread(12.1, 715.4), 1);
+  EXPECT_EQ(DecimalsForSpread(0.111, 0.97), 3);
+  // never more than 17 significant digits; no spread: 6 significant digits
+  EXPECT_EQ(DecimalsForSpread(1e-30, 1e3), 13);
+  EXPECT_EQ(DecimalsForSpread(0.0, 5.0), -1);
+  EXPECT_EQ(FormatRowValue(1234.56789, -1), "1234.57");
+  EXPECT_EQ(FormatRowValue(NAN, 3), "nan");
+}
+
+TEST(Quantiles, SupportRule) {
+  EXPECT_FALSE(QuantileSupported(0.01, 99));
+  EXPECT_TRUE(QuantileSupported(0.01, 100));
+  EXPECT_FALSE(QuantileSupported(0.99, 99));
+  EXPECT_TRUE(QuantileSupported(0.99, 100));
+  EXPECT_FALSE(QuantileSupported(0.05, 19));
+  EXPECT_TRUE(QuantileSupported(0.95, 20));
+  EXPECT_FALSE(QuantileSupported(0.25, 3));
+  EXPECT_TRUE(QuantileSupported(0.75, 4));
+  EXPECT_FALSE(QuantileSupported(0.5, 1));
+  EXPECT_TRUE(QuantileSupported(0.5, 2));
+  // in a file: at n = 64, p1 and p99 are NaN and printed as "-"; at n = 128 all are there
+  for (int n : {64, 128}) {
+    const std::string path = ContractFile("support" + std::to_string(n), DesignMethod::kLhs, n, 1, 0.0, 1.0,
+                                          [](const double* x) { return x[0]; });
+    testing::internal::CaptureStdout();
+    StatsOptions o;
+    o.write = true;
+    ASSERT_EQ(ComputeStatistics(path, o), 0);
+    const std::string printed = testing::internal::GetCapturedStdout();
+    const auto q = Read(path, "/statistics/y/quantiles");
+    ASSERT_EQ(q.size(), 7u);
+    for (int k = 1; k < 6; ++k) EXPECT_TRUE(std::isfinite(q[k])) << n << " " << k;
+    EXPECT_EQ(std::isnan(q[0]), n < 100);
+    EXPECT_EQ(std::isnan(q[6]), n < 100);
+    EXPECT_EQ(printed.find("p1, p99 not shown") != std::string::npos, n < 100) << printed;
+    fs::remove(path);
+  }
+}
+
+std::string FileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+std::uint64_t Fnv1a(const std::string& s) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+TEST(Stats, PrintingLeavesTheFileByteIdenticalAndWriteIsExplicit) {
+  const std::string path = ContractFile("readonly", DesignMethod::kLhs, 50, 2, 0.0, 1.0,
+                                        [](const double* x) { return x[0] + 2 * x[1]; });
+  const std::string before = FileBytes(path);
+  const auto mtime = fs::last_write_time(path);
+  ASSERT_FALSE(before.empty());
+  // the library, print only (and CSVs elsewhere)
+  testing::internal::CaptureStdout();
+  StatsOptions o;
+  o.csv_dir = (fs::temp_directory_path() / "haulsim_stats_readonly_csv").string();
+  ASSERT_EQ(ComputeStatistics(path, o), 0);
+  const std::string printed = testing::internal::GetCapturedStdout();
+  EXPECT_NE(printed.find("not modified"), std::string::npos);
+  EXPECT_EQ(Fnv1a(FileBytes(path)), Fnv1a(before));
+  EXPECT_EQ(FileBytes(path), before);
+  EXPECT_EQ(fs::last_write_time(path), mtime);
+  EXPECT_TRUE(fs::exists(o.csv_dir + "/statistics.csv"));
+  // the command, without --write
+  const std::string cmd = std::string(HAULSIM_BINARY) + " stats " + path + " > " + path + ".out 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  EXPECT_EQ(Fnv1a(FileBytes(path)), Fnv1a(before));
+  EXPECT_EQ(fs::last_write_time(path), mtime);
+  {
+    io::H5File f(path, io::H5File::Mode::kRead);
+    EXPECT_FALSE(f.Exists("/statistics"));
+    EXPECT_FALSE(f.Exists("/sensitivity"));
+  }
+  // --write stores them
+  const std::string wcmd = std::string(HAULSIM_BINARY) + " stats --write " + path + " > " + path + ".out 2>&1";
+  ASSERT_EQ(std::system(wcmd.c_str()), 0);
+  EXPECT_NE(FileBytes(path), before);
+  {
+    io::H5File f(path, io::H5File::Mode::kRead);
+    EXPECT_TRUE(f.Exists("/statistics/y/mean"));
+    EXPECT_TRUE(f.Exists("/sensitivity/correlation/src"));
+  }
+  fs::remove(path);
+  fs::remove(path + ".out");
+  fs::remove_all(o.csv_dir);
+}
+
+// A sweep-like file: force f (N) = 1e3 (500 + 100 slack + offset of the layout) + noise;
+// energy e (J); acceleration a (m/s^2), layouts listed in `order`.
+std::string LayoutFile(const std::string& name, const std::vector<std::string>& order) {
+  const std::vector<std::string> layouts = {"2L+108W+2L", "2L+54W+2L+54W", "1L+36W+1L+36W+1L+36W+1L"};
+  const double offset[3] = {0.0, 80.0, -60.0};
+  const std::size_t n = 90;
+  std::vector<double> x, f, e, a;
+  std::vector<std::string> lay;
+  for (std::size_t i = 0; i < n; ++i) {
+    const int L = static_cast<int>(i % 3);
+    // the slack is larger on some layouts, so that a raw correlation mixes the two
+    const double slack = 5.0 + 15.0 * std::fmod(static_cast<double>(i) * 0.6180339887, 1.0) + 3.0 * L;
+    const auto idx = std::find(order.begin(), order.end(), layouts[L]) - order.begin();
+    x.insert(x.end(), {slack, static_cast<double>(idx)});
+    lay.push_back(layouts[L]);
+    const double noise = std::sin(2.3 * static_cast<double>(i));
+    f.push_back(1e3 * (500.0 + 10.0 * slack + offset[L] + 5.0 * noise));
+    e.push_back(2.6349e9 + 1e6 * noise);
+    a.push_back(9.80665 * (0.5 + 0.01 * slack + 0.05 * noise));
+  }
+  const std::string path = (fs::temp_directory_path() / ("haulsim_stats_" + name + ".h5")).string();
+  io::H5File file(path, io::H5File::Mode::kCreate);
+  file.WriteMatrix("/design/values", n, 2, x, "mixed");
+  file.SetAttrStrings("/design/values", "names", {"slack", "layout"});
+  file.SetAttr("/design", "method", "lhs");
+  file.WriteStrings("/design/layout", lay, "1");
+  file.SetAttrStrings("/design/layout", "parameter", {"layout"});
+  file.SetAttrStrings("/design/layout", "values", order);
+  file.WriteVectorInt("/runs/status", std::vector<std::int64_t>(n, 1), "1");
+  file.WriteVector("/results/max_buff_force", f, "N");
+  file.WriteVector("/results/air_brake", e, "J");
+  file.WriteVector("/results/max_abs_acceleration", a, "m/s^2");
+  file.SetAttrStrings("/results", "limits", {"max_buff_force <= 2250 kN", "max_abs_acceleration <= 1 g"});
+  return path;
+}
+
+TEST(Stats, EngineersUnitsAndTheLayoutAsACategory) {
+  const std::vector<std::string> study = {"2L+108W+2L", "2L+54W+2L+54W", "1L+36W+1L+36W+1L+36W+1L"};
+  const std::vector<std::string> reversed(study.rbegin(), study.rend());
+  const std::string p1 = LayoutFile("cat1", study), p2 = LayoutFile("cat2", reversed);
+  std::string printed[2];
+  int k = 0;
+  for (const std::string& p : {p1, p2}) {
+    testing::internal::CaptureStdout();
+    StatsOptions o;
+    o.write = true;
+    ASSERT_EQ(ComputeStatistics(p, o), 0);
+    printed[k++] = testing::internal::GetCapturedStdout();
+  }
+  io::H5File a(p1, io::H5File::Mode::kRead), b(p2, io::H5File::Mode::kRead);
+  // units: kN from the limit, kWh for J, g from the limit
+  EXPECT_EQ(a.ReadAttrString("/statistics/max_buff_force/mean", "units"), "kN");
+  EXPECT_EQ(a.ReadAttrString("/statistics/air_brake/mean", "units"), "kWh");
+  EXPECT_EQ(a.ReadAttrString("/statistics/max_abs_acceleration/mean", "units"), "g");
+  const std::vector<double> f = a.ReadVector("/results/max_buff_force");
+  double m = 0;
+  for (double v : f) m += v;
+  EXPECT_NEAR(a.ReadScalar("/statistics/max_buff_force/mean"), m / f.size() / 1e3, 1e-9);
+  EXPECT_NE(printed[0].find("max_buff_force        kN"), std::string::npos) << printed[0];
+  // the layout's column gets no correlation; the numeric ones do not depend on the order
+  // in which the study lists the layouts, and neither do the category statistics
+  const auto pa = a.ReadVector("/sensitivity/correlation/pearson"), pb = b.ReadVector("/sensitivity/correlation/pearson");
+  const auto sa = a.ReadVector("/sensitivity/correlation/src"), sb = b.ReadVector("/sensitivity/correlation/src");
+  const auto ra = a.ReadVector("/sensitivity/correlation/spearman");
+  ASSERT_EQ(pa.size(), 6u);  // 3 outputs x 2 parameters; outputs sorted: air_brake, max_abs_acceleration, max_buff_force
+  for (int o = 0; o < 3; ++o) {
+    EXPECT_TRUE(std::isnan(pa[o * 2 + 1]) && std::isnan(sa[o * 2 + 1]) && std::isnan(ra[o * 2 + 1]));
+    EXPECT_NEAR(pa[o * 2], pb[o * 2], 1e-12);
+    EXPECT_NEAR(sa[o * 2], sb[o * 2], 1e-9);
+  }
+  // SRC of slack on the force, net of the layout: y = 1e4 slack + layout offset + noise, so
+  // 1e4 sd(slack) / sd(y); the raw Pearson correlation mixes in the layout (slack is
+  // larger on the layouts with offsets +80 kN and -60 kN)
+  {
+    const std::vector<double> x = a.ReadVector("/design/values");
+    std::vector<double> slack;
+    for (std::size_t r = 0; r < f.size(); ++r) slack.push_back(x[2 * r]);
+    const double expected = 1e4 * Sd(slack, 1, 0) / Sd(f, 1, 0);
+    EXPECT_NEAR(sa[2 * 2], expected, 0.01);
+    EXPECT_GT(std::abs(pa[2 * 2] - expected), 0.05);
+  }
+  const auto ha = a.ReadVector("/sensitivity/categorical/kruskal_wallis_H"),
+             hb = b.ReadVector("/sensitivity/categorical/kruskal_wallis_H");
+  const auto ea = a.ReadVector("/sensitivity/categorical/eta_squared"), eb = b.ReadVector("/sensitivity/categorical/eta_squared");
+  for (int o = 0; o < 3; ++o) {
+    EXPECT_NEAR(ha[o], hb[o], 1e-9);
+    EXPECT_NEAR(ea[o], eb[o], 1e-12);
+  }
+  EXPECT_LT(a.ReadVector("/sensitivity/categorical/p_value")[2], 1e-6);  // the force differs by layout
+  // per-layout rows in the study's order
+  EXPECT_EQ(a.ReadAttrStrings("/statistics/max_buff_force/by_layout/mean", "layouts"), study);
+  EXPECT_EQ(b.ReadAttrStrings("/statistics/max_buff_force/by_layout/mean", "layouts"), reversed);
+  const auto ma = a.ReadVector("/statistics/max_buff_force/by_layout/mean"),
+             mb = b.ReadVector("/statistics/max_buff_force/by_layout/mean");
+  for (int l = 0; l < 3; ++l) EXPECT_NEAR(ma[l], mb[2 - l], 1e-9);
+  const auto first = printed[1].find("1L+36W+1L+36W+1L+36W+1L"), second = printed[1].find("2L+108W+2L  ");
+  EXPECT_LT(first, second) << printed[1];
+  const std::string corr = printed[0].substr(printed[0].find("\ncorrelation\n"));
+  EXPECT_EQ(corr.find("layout   "), std::string::npos) << corr;  // no correlation row for the layout
+  EXPECT_NE(corr.find("max_buff_force        slack"), std::string::npos) << corr;
+  fs::remove(p1);
+  fs::remove(p2);
 }
 
 }  // namespace
