@@ -9,6 +9,7 @@ PACKAGES=(
   libhdf5-dev libtomlplusplus-dev libcli11-dev libceres-dev libeigen3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-h5py python3-numpy python3-matplotlib
+  chromium  # headless: tests/cli/report_test.sh renders scripts/report.py pages
   openmpi-bin libopenmpi-dev
 )
 missing=()
