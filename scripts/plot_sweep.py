@@ -29,12 +29,12 @@ Writes
     PREFIX_layouts.png     (studies that vary consist.layout) per output, a box plot of the
                            done runs of each layout with the runs as jittered points
 and prints the list of files written. The sobol, morris and exceedance figures read what
-`haulsim stats SWEEP.h5` writes (a sweep runs it at the end); without it the sensitivity
+`haulsim stats --write SWEEP.h5` stores (a sweep stores them at the end); without it the sensitivity
 figures are skipped and the exceedance figure lacks the intervals (a note says so).
 
 Only runs with /runs/status == 1 (done) are plotted; the number of failed (-1) and
 pending (0) runs skipped is printed. Units are converted for reading: N -> kN,
-J -> kWh, Pa -> kPa; m/s^2 and the others stay as stored. Design parameters keep the
+J -> kWh, Pa -> kPa, m/s^2 -> g, m/s -> km/h (as `haulsim stats`); m and s stay. Design parameters keep the
 units of the study file (the `units` attribute of /design/values, e.g. mm, kN, s).
 
 Exits non-zero with a message if the file is missing, is not HDF5, is not a sweep file
@@ -76,6 +76,8 @@ DISPLAY_UNITS = {
     "N": ("kN", 1e-3),
     "J": ("kWh", 1.0 / 3.6e6),
     "Pa": ("kPa", 1e-3),
+    "m/s^2": ("g", 1.0 / 9.80665),
+    "m/s": ("km/h", 3.6),
 }
 
 # units a limit may be written in (as src/io/study.cc ParseLimit): factor to SI
@@ -286,6 +288,7 @@ class Sweep:
             return None
         out = {"attrs": {k: v for k, v in f[group].attrs.items()}}
         ref = f[f"{group}/{key}"]
+        out["attrs_mu"] = {k: v for k, v in ref.attrs.items()}
         out["rows"] = to_str_list(ref.attrs.get("rows"))
         out["columns"] = to_str_list(ref.attrs.get("columns"))
         for name in names:
@@ -579,7 +582,7 @@ def plot_exceedance(sw, path, written):
                     ax.plot([bound], [floor], marker="v", ms=9, color=colour, clip_on=False, zorder=5,
                             label=label)
             else:
-                label = f"{text}: {k} of {n} above\n(no interval: run `haulsim stats`)"
+                label = f"{text}: {k} of {n} above\n(no interval: run `haulsim stats --write`)"
                 ax.plot([bound], [max(k / n, floor)], marker="o" if k else "v", ms=7 if k else 9, color=colour,
                         mec="white" if k else colour, zorder=5, clip_on=False, label=label)
         ax.set_yscale("log")
@@ -596,7 +599,7 @@ def plot_exceedance(sw, path, written):
         ax.set_title(f"{pretty(name)}: largest {v[-1]:.4g} {out.units}{margin}", fontsize=10)
     hide_unused(axes, len(names))
     if missing_stats:
-        why = "no /statistics: run `haulsim stats` on the file" if not sw.has_statistics else \
+        why = "no /statistics: run `haulsim stats --write` on the file" if not sw.has_statistics else \
             "no entry in /statistics"
         print(f"note: exceedance interval not drawn for {', '.join(missing_stats)} ({why})")
     finish(fig, sw, "exceedance of the study limits")
@@ -678,6 +681,9 @@ def plot_morris(sw, path, written):
         r = mo["rows"].index(name)
         out = sw.output(name)
         factor, units = (out.factor, out.units) if out is not None else (1.0, "1")
+        row_units = to_str_list(mo["attrs_mu"].get("row_units")) if mo.get("attrs_mu") is not None else []
+        if len(row_units) == len(mo["rows"]):  # stored in display units already (haulsim >= this version)
+            factor, units = 1.0, row_units[r]
         mu = mo["mu_star"][r] * factor
         sg = mo["sigma"][r] * factor if mo["sigma"] is not None else np.zeros_like(mu)
         ok = np.isfinite(mu) & np.isfinite(sg)
@@ -795,11 +801,11 @@ def main(argv=None):
         if sw.sobol is not None:
             plot_sobol(sw, prefix + "_sobol.png", written)
         elif sw.method == "saltelli":
-            print(f"note: no /sensitivity/sobol/S1 (run `haulsim stats {sw.path}`): {prefix}_sobol.png not written")
+            print(f"note: no /sensitivity/sobol/S1 (run `haulsim stats --write {sw.path}`): {prefix}_sobol.png not written")
         if sw.morris is not None:
             plot_morris(sw, prefix + "_morris.png", written)
         elif sw.method == "morris":
-            print(f"note: no /sensitivity/morris/mu_star (run `haulsim stats {sw.path}`): "
+            print(f"note: no /sensitivity/morris/mu_star (run `haulsim stats --write {sw.path}`): "
                   f"{prefix}_morris.png not written")
         if sw.layouts is not None:
             plot_layouts(sw, prefix + "_layouts.png", written)

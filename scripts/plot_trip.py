@@ -95,8 +95,14 @@ def to_str(value):
 class Trip:
     """Reads every dataset the plots need, checking presence and shape first."""
 
-    def __init__(self, path):
+    def __init__(self, path, group=None):
+        """The trip file at `path`, or, with `group` (an open h5py group such as a sweep
+        file's /histories/run_<id>), the trip stored in that group."""
         self.path = path
+        if group is not None:
+            self.path = f"{path}:{group.name}"
+            self._read(group)
+            return
         if not os.path.exists(path):
             raise PlotError(f"trip file not found: {path}")
         if not os.path.isfile(path):
@@ -109,11 +115,12 @@ class Trip:
             self._read(f)
 
     def _need(self, f, name):
+        name = name.lstrip("/")  # relative: the same in a file and in a group
         if name not in f:
             hint = ""
-            if name.startswith("/history/") and "history" not in f:
+            if name.startswith("history/") and "history" not in f:
                 hint = " (the trip has no /history group: was it run with output.history = false?)"
-            raise PlotError(f"{self.path}: missing dataset {name}{hint}")
+            raise PlotError(f"{self.path}: missing dataset /{name}{hint}")
         obj = f[name]
         if not isinstance(obj, h5py.Dataset):
             raise PlotError(f"{self.path}: {name} is not a dataset")
