@@ -464,6 +464,24 @@ def layout_tables(page, f, sw):
     if rows:
         page.table(["output", "units", "layout", "n", "mean", "std", "min", "p5", "p50", "p95", "max"], rows,
                    caption="Statistics per consist layout (in the study's order)", numeric_from=3)
+    # a grid of the layout against one other parameter: every run, one table per output
+    other = [j for j in range(len(sw.param_names)) if j != sw.layout_col]
+    if sw.method == "grid" and sw.layout_col is not None and len(other) == 1:
+        j = other[0]
+        levels = sorted(set(sw.values[:, j].tolist()))
+        u = sw.param_units[j]
+        head = [f"{sw.param_names[j]} = {x:g}{'' if u in ('1', '') else ' ' + u}" for x in levels]
+        for o in sw.outputs:
+            cells = {}
+            for lay, x, y in zip(sw.layouts, sw.values[:, j], o.values):
+                cells.setdefault((lay, x), []).append(y)
+            allv = np.asarray(o.values, dtype=float)
+            d = decimals_for_spread(float(np.std(allv)), float(np.max(np.abs(allv))) if allv.size else 0.0)
+            d = None if d is None else max(0, d - 1)
+            rows = [[lay] + [fmt(np.mean(cells[(lay, x)]), d) if (lay, x) in cells else "-" for x in levels]
+                    for lay in sw.layout_order]
+            page.table(["layout"] + head, rows, caption=f"{o.name} ({o.units}) per layout and {sw.param_names[j]} "
+                       "(the grid; the mean if a cell has several runs)")
     if "sensitivity/categorical/kruskal_wallis_H" in f:
         H = f["sensitivity/categorical/kruskal_wallis_H"]
         names = to_str_list(H.attrs.get("rows"))
