@@ -640,6 +640,10 @@ int ComputeStatistics(const std::string& path, const StatsOptions& opt) {
   int P = 0;
   {
     io::H5File f(path, io::H5File::Mode::kRead);
+    for (const char* need : {"/design/values", "/runs/status", "/results"})
+      if (!f.Exists(need))
+        throw std::runtime_error(std::string("not a sweep file: it has no ") + need +
+                                 " (stats reads /design/values, /runs/status and /results/<output>, docs/study.md)");
     design = f.ReadVector("/design/values");
     shape = f.Shape("/design/values");
     N = shape.empty() ? 0 : shape[0];

@@ -2,6 +2,7 @@
 #include "sweep/statistics.h"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <cmath>
 #include <cstdio>
@@ -541,6 +542,23 @@ TEST(Stats, PrintingLeavesTheFileByteIdenticalAndWriteIsExplicit) {
   fs::remove(path);
   fs::remove(path + ".out");
   fs::remove_all(o.csv_dir);
+}
+
+TEST(Stats, AFileThatIsNotASweepExitsTwoNamingIt) {
+  const std::string path = (fs::temp_directory_path() / "haulsim_stats_notasweep.h5").string();
+  {
+    io::H5File f(path, io::H5File::Mode::kCreate);
+    f.WriteScalar("/summary/max_buff_force", 5e5, "N");
+  }
+  const std::string out = path + ".out";
+  const std::string cmd = std::string(HAULSIM_BINARY) + " stats " + path + " > " + out + " 2>&1";
+  const int rc = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(rc));
+  EXPECT_EQ(WEXITSTATUS(rc), 2);
+  const std::string msg = FileBytes(out);
+  EXPECT_NE(msg.find(path + ": not a sweep file: it has no /design/values"), std::string::npos) << msg;
+  fs::remove(path);
+  fs::remove(out);
 }
 
 // A sweep-like file: force f (N) = 1e3 (500 + 100 slack + offset of the layout) + noise;
