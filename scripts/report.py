@@ -267,6 +267,18 @@ def pick_vehicles(n, k=5):
     return sorted(set(int(round(x)) for x in np.linspace(0, n - 1, min(k, n))))
 
 
+LONG_TRIP_S = 600.0  # longer trips are drawn against the lead's position, not time
+
+
+def trip_axis(trip):
+    """(x values, label) for histories: time for short trips, the lead front position
+    for whole trips (as the speed figure)."""
+    t = trip.time_s
+    if t.size and t[-1] - t[0] > LONG_TRIP_S:
+        return trip.lead_front_km, "lead front position (km)"
+    return t, "time (s)"
+
+
 def plot_accelerations(trip, g, path, written):
     t = trip.time_s
     a = read_optional(g, "history/acceleration")
@@ -281,9 +293,10 @@ def plot_accelerations(trip, g, path, written):
     else:
         ax1.set_axis_off()
     if a is not None and a.ndim == 2 and a.shape[0] == t.size:
+        x, xlabel = trip_axis(trip)
         for v in pick_vehicles(a.shape[1]):
-            ax2.plot(t, a[:, v] / G, lw=0.9, label=f"vehicle {v}")
-        ax2.set_xlabel("time (s)")
+            ax2.plot(x, a[:, v] / G, lw=0.9, label=f"vehicle {v}")
+        ax2.set_xlabel(xlabel)
         ax2.set_ylabel("acceleration (g)")
         ax2.grid(True, alpha=0.3)
         ax2.legend(loc="best", fontsize=8, ncol=3)
@@ -300,23 +313,41 @@ def plot_brakes(trip, g, path, written):
     p = read_optional(g, "history/brake_cylinder_pressure")
     delay = read_optional(g, "air_brake/delay")
     pos = read_optional(g, "air_brake/pipe_position")
+    first = read_optional(g, "summary/first_brake_time")
     if p is None and delay is None:
         return
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(11, 8))
-    if p is not None and p.ndim == 2 and p.shape[0] == t.size:
-        for v in pick_vehicles(p.shape[1]):
-            ax1.plot(t, p[:, v] / 1e3, lw=1.0, label=f"vehicle {v}")
-        ax1.set_xlabel("time (s)")
+    have_p = p is not None and p.ndim == 2 and p.shape[0] == t.size
+    x, xlabel = trip_axis(trip)
+    # a whole trip: the trip, and a close-up of the first application along the train
+    zoom = have_p and x is not t and first is not None and float(first.ravel()[0]) >= 0
+    rows = 3 if zoom else 2
+    fig, axes = plt.subplots(rows, 1, figsize=(11, 4 * rows))
+    ax1, ax2 = axes[0], axes[-1]
+    if have_p:
+        vs = pick_vehicles(p.shape[1])
+        for v in vs:
+            ax1.plot(x, p[:, v] / 1e3, lw=1.0, label=f"vehicle {v}")
+        ax1.set_xlabel(xlabel)
         ax1.set_ylabel("brake-cylinder pressure (kPa)")
         ax1.grid(True, alpha=0.3)
         ax1.legend(loc="best", fontsize=8, ncol=3)
         ax1.set_title(trip.title("Brake-cylinder pressure along the train"), fontsize=10)
+        if zoom:
+            t0 = float(first.ravel()[0])
+            w = (t >= t0 - 5.0) & (t <= t0 + 90.0)
+            for v in vs:
+                axes[1].plot(t[w] - t0, p[w, v] / 1e3, lw=1.2, label=f"vehicle {v}")
+            axes[1].set_xlabel("time since the first brake application (s)")
+            axes[1].set_ylabel("brake-cylinder pressure (kPa)")
+            axes[1].grid(True, alpha=0.3)
+            axes[1].legend(loc="best", fontsize=8, ncol=3)
+            axes[1].set_title(f"The first application (t = {t0:.0f} s)", fontsize=10)
     else:
         ax1.set_axis_off()
     if delay is not None:
-        x = pos if pos is not None and pos.shape == delay.shape else np.arange(delay.size)
-        ax2.plot(x, delay, marker=".", ms=3, lw=0.8, color="tab:red")
-        ax2.set_xlabel("distance from the lead's front along the brake pipe (m)" if x is pos else "vehicle (0 = lead)")
+        xd = pos if pos is not None and pos.shape == delay.shape else np.arange(delay.size)
+        ax2.plot(xd, delay, marker=".", ms=3, lw=0.8, color="tab:red")
+        ax2.set_xlabel("distance from the lead's front along the brake pipe (m)" if xd is pos else "vehicle (0 = lead)")
         ax2.set_ylabel("brake signal delay (s)")
         ax2.grid(True, alpha=0.3)
         ax2.set_title("Brake signal delay of each vehicle, Eq. (3)", fontsize=10)
@@ -342,9 +373,10 @@ def trip_section(page, path, g, prefix, title_note=""):
                     "of every connection over time." + title_note, trip)
         page.figure(plot_accelerations, f"{prefix}accelerations.png",
                     "Largest |acceleration| of each vehicle, and the acceleration of vehicles along the train "
-                    "against time (g)." + title_note, trip, f)
+                    "(g) against time, or for a whole trip against the lead's position." + title_note, trip, f)
         page.figure(plot_brakes, f"{prefix}brakes.png",
-                    "Brake-cylinder pressures of vehicles along the train (kPa) and each vehicle's brake "
+                    "Brake-cylinder pressures of vehicles along the train (kPa; for a whole trip against the "
+                    "lead's position, with a close-up of the first application) and each vehicle's brake "
                     "signal delay (s)." + title_note, trip, f)
         er = energy_rows(f)
         if er:
