@@ -142,7 +142,9 @@ class Page:
         out = ['<div class="wide"><table>']
         if caption:
             out.append(f"<caption>{html.escape(caption)}</caption>")
-        out.append("<thead><tr>" + "".join(f"<th>{html.escape(str(h))}</th>" for h in header) + "</tr></thead><tbody>")
+        if any(str(h) for h in header):  # key-value tables have no header row
+            out.append("<thead><tr>" + "".join(f"<th>{html.escape(str(h))}</th>" for h in header) + "</tr></thead>")
+        out.append("<tbody>")
         for r in rows:
             cells = []
             for k, c in enumerate(r):
@@ -733,7 +735,7 @@ def report_calibration(path, out_dir):
     page = Page(out_dir, f"Calibration report: {fit.title or os.path.basename(path)}")
     page.h2("Fit")
     info = [("file", path), ("model", fit.model), ("loss", fit.loss), ("residual", fit.residual_kind)]
-    lines = fit.fit_lines()[1:]
+    lines = [ln for ln in fit.fit_lines()[1:] if not ln.startswith("loss ")]  # loss and residual: in the table
     page.table(["", ""], info, numeric_from=9)
     for ln in lines:
         page.p(ln, cls="note" if ln.startswith("note:") else None)
