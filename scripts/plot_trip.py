@@ -193,6 +193,7 @@ class Trip:
             self.deflection_mm = d[:, 0] * 1000.0
 
     def _optional(self, f, name):
+        name = name.lstrip("/")  # relative, as in _need
         return np.asarray(f[name][()], dtype=float) if name in f and isinstance(f[name], h5py.Dataset) else None
 
     def _read_paper_set(self, f, n):
@@ -225,7 +226,7 @@ class Trip:
             self.loco_traction_kN = self._need(f, "/history/locomotive_traction_force") / 1000.0
             self.loco_db_kN = self._need(f, "/history/locomotive_dynamic_brake_force") / 1000.0
         self.energy_history_J = None
-        if "/history/energy" in f:
+        if "history/energy" in f:
             self.energy_history_J = {name: self._need(f, "/history/energy/" + name)
                                      for name, _ in ENERGY_COMPONENTS if name != "balance_residual"}
 

@@ -387,6 +387,28 @@ def trip_section(page, path, g, prefix, title_note=""):
         if trip.n_vehicles == 2:
             page.figure(plot_trip.plot_force_deflection, f"{prefix}force_deflection.png",
                         "Coupler force against deflection of the connection (hysteresis loop)." + title_note, trip)
+        # the set after Figs. 7-11 of Wu, Luo & Cole (2014)
+        page.figure(plot_trip.plot_fig7, f"{prefix}fig7_route_controls.png",
+                    "Fig. 7: track elevation (m), curvature (1/km) and the controls (handles; brake-pipe "
+                    "reduction, kPa) against the lead front position (km)." + title_note, trip)
+        page.figure(plot_trip.plot_fig8a, f"{prefix}fig8a_speed.png",
+                    "Fig. 8 (a): lead speed against the limit and the driver's target (km/h), with the mean grade "
+                    "under the train (per mille) and the air-brake applications shaded." + title_note, trip)
+        page.figure(plot_trip.plot_fig8b, f"{prefix}fig8b_coupler_forces.png",
+                    "Fig. 8 (b): coupler-force envelope per connection (kN) with the locomotives marked, and the "
+                    "largest draft and buff force in the train against distance." + title_note, trip)
+        page.figure(plot_trip.plot_fig8c, f"{prefix}fig8c_accelerations.png",
+                    "Fig. 8 (c): largest |acceleration| per vehicle (m/s\u00b2) with the locomotives marked, and "
+                    "the extremes in the train against distance." + title_note, trip)
+        if trip.loco_vehicle is not None and trip.loco_vehicle.size > 0:
+            page.figure(plot_trip.plot_fig9, f"{prefix}fig9_locomotives.png",
+                        "Fig. 9: each locomotive's tractive and dynamic-brake force (kN) against its speed (km/h), "
+                        "over its full-handle curve." + title_note, trip)
+        if trip.energy_history_J is not None:
+            page.figure(plot_trip.plot_fig10, f"{prefix}fig10_energy_history.png",
+                        "Fig. 10: the energy ledger so far (kWh) against distance." + title_note, trip)
+        page.figure(plot_trip.plot_fig11, f"{prefix}fig11_energy_composition.png",
+                    "Fig. 11: the composition of the traction energy (%)." + title_note, trip)
 
 
 class _Nop:

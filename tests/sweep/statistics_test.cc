@@ -618,7 +618,7 @@ TEST(Stats, EngineersUnitsAndTheLayoutAsACategory) {
   const std::vector<double> f = a.ReadVector("/results/max_buff_force");
   double m = 0;
   for (double v : f) m += v;
-  EXPECT_NEAR(a.ReadScalar("/statistics/max_buff_force/mean"), m / f.size() / 1e3, 1e-9);
+  EXPECT_NEAR(a.ReadScalar("/statistics/max_buff_force/mean"), m / static_cast<double>(f.size()) / 1e3, 1e-9);
   EXPECT_NE(printed[0].find("max_buff_force        kN"), std::string::npos) << printed[0];
   // the layout's column gets no correlation; the numeric ones do not depend on the order
   // in which the study lists the layouts, and neither do the category statistics
