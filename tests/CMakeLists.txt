@@ -53,6 +53,7 @@ add_test(NAME cli_route COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/route_test.
 add_test(NAME cli_plot_trip COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/plot_trip_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_params COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/params_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/report_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_studies COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/studies_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_report PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME cli_shard_merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/shard_merge_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
 if(HAULSIM_WITH_MPI)
