@@ -54,3 +54,7 @@ add_test(NAME cli_shard_merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/shard
 if(HAULSIM_WITH_MPI)
   add_test(NAME cli_mpi_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/mpi_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
 endif()
+
+# faults and bad input of the command line (issue 14): exit codes, messages, nothing
+# half-written; the full-disk and read-only cases mount small tmpfs file systems or skip
+add_test(NAME cli_faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/faults_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})

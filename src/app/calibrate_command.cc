@@ -19,6 +19,10 @@ int CalibrateCommand(const CalibrateArgs& a) {
   std::vector<io::MeasuredTest> campaign;
   std::vector<calibration::TestModel> fit, held;
   std::vector<calibration::FitParameter> params;
+  if (a.threads < 0 || a.threads > 1024) {
+    std::cerr << "error: --threads " << a.threads << ": allowed are 1 to 1024 threads, or 0 for the file's setting\n";
+    return 2;
+  }
   try {
     spec = io::LoadCalibration(a.calibration);
     if (a.threads > 0) spec.threads = a.threads;

@@ -1,7 +1,11 @@
 // haulsim: longitudinal train dynamics and energy analysis for heavy-haul trains.
 #include <CLI/CLI.hpp>
 
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <iostream>
 
 #include "app/calibrate_command.h"
 #include "app/run_command.h"
@@ -9,11 +13,16 @@
 #ifdef HAULSIM_WITH_MPI
 #include "app/mpi_sweep.h"
 #endif
+#include "io/hdf5_file.h"
 #include "io/parameters.h"
 #include "sweep/statistics.h"
 #include "sweep/sweep.h"
 
-int main(int argc, char** argv) {
+namespace {
+
+int Main(int argc, char** argv) {
+  // a write beyond `ulimit -f` fails with EFBIG (a clean error) instead of killing us
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"haulsim " HAULSIM_VERSION ": longitudinal dynamics and energy analysis of heavy-haul trains"};
   app.require_subcommand(1);
   app.set_version_flag("--version", HAULSIM_VERSION);
@@ -28,7 +37,7 @@ int main(int argc, char** argv) {
                       "write the applied controls as a schedule CSV that replays the run exactly");
   run_cmd->add_flag("-q,--quiet", run.quiet, "no progress or summary");
   run_cmd->add_option("--from-sweep", run.from_sweep, "replay one run of a sweep file (with --run K)");
-  run_cmd->add_option("--run", run.run, "the run index to replay with --from-sweep");
+  CLI::Option* run_opt = run_cmd->add_option("--run", run.run, "the run index to replay with --from-sweep");
 
   haulsim::app::SweepArgs sw;
   CLI::App* sweep_cmd = app.add_subcommand("sweep", "run a study: many trips over varied parameters, in parallel");
@@ -52,7 +61,7 @@ int main(int argc, char** argv) {
 
   std::string stats_file, stats_csv;
   CLI::App* stats_cmd = app.add_subcommand("stats", "recompute /statistics and /sensitivity of a sweep file and print them");
-  stats_cmd->add_option("file", stats_file, "sweep HDF5 file (the contract layout)")->required()->check(CLI::ExistingFile);
+  stats_cmd->add_option("file", stats_file, "sweep HDF5 file (the contract layout)")->required();
   stats_cmd->add_option("--csv", stats_csv, "also write one CSV per table into this directory");
 
   haulsim::app::CalibrateArgs cal;
@@ -69,6 +78,10 @@ int main(int argc, char** argv) {
   params_cmd->add_option("prefix", params_prefix, "show only paths that start with this, e.g. draft_gears or air_brake");
   params_cmd->add_flag("--markdown", params_markdown, "print the table as docs/parameters.md");
 
+  if (argc <= 1) {  // a bare `haulsim`: the usage, as a usage error
+    std::cerr << app.help() << "\nerror: give a subcommand (run, sweep, merge, stats, calibrate, params)\n";
+    return static_cast<int>(CLI::ExitCodes::RequiredError);
+  }
   CLI11_PARSE(app, argc, argv);
   if (*cal_cmd) return haulsim::app::CalibrateCommand(cal);
   if (*params_cmd) {
@@ -92,6 +105,15 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "error: give a scenario file or --from-sweep FILE --run K\n");
       return 2;
     }
+    if (!run.from_sweep.empty() && run_opt->count() == 0) {
+      std::fprintf(stderr, "error: --from-sweep %s needs --run K: the index (from 0) of the run to replay\n",
+                   run.from_sweep.c_str());
+      return 2;
+    }
+    if (run.from_sweep.empty() && run_opt->count() > 0) {
+      std::fprintf(stderr, "error: --run is only for --from-sweep FILE (replaying run K of a sweep)\n");
+      return 2;
+    }
     return haulsim::app::RunCommand(run);
   }
   if (*sweep_cmd) {
@@ -100,14 +122,58 @@ int main(int argc, char** argv) {
 #endif
     return haulsim::app::SweepCommand(sw);
   }
-  if (*merge_cmd) return haulsim::sweep::MergeSweeps(merge_out, merge_parts, merge_allow, merge_quiet);
+  if (*merge_cmd) {
+    for (const std::string& part : merge_parts) {
+      try {
+        haulsim::sweep::CheckSweepFile(part);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "error: merge: %s\n", e.what());
+        return 2;
+      }
+    }
+    return haulsim::sweep::MergeSweeps(merge_out, merge_parts, merge_allow, merge_quiet);
+  }
   if (*stats_cmd) {
     try {
+      haulsim::sweep::CheckSweepFile(stats_file);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "error: stats: %s\n", e.what());
+      return 2;
+    }
+    try {
       return haulsim::sweep::ComputeStatistics(stats_file, stats_csv, true);
+    } catch (const haulsim::io::Hdf5Error& e) {  // the file checked out as a sweep file: writing failed
+      std::fprintf(stderr, "error: %s: %s\n", stats_file.c_str(), e.what());
+      return 4;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "error: %s: %s\n", stats_file.c_str(), e.what());
       return 2;
     }
   }
   return 1;
+}
+
+}  // namespace
+
+int Finish(int rc) {
+  // a file whose close failed (a full disk) is still open in HDF5, which would crash
+  // closing it at exit: leave without HDF5's exit handler then
+  if (haulsim::io::Hdf5ObjectsLeftOpen()) {
+    std::fflush(stdout);
+    std::fflush(stderr);
+    std::_Exit(rc);
+  }
+  return rc;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return Finish(Main(argc, argv));
+  } catch (const std::bad_alloc&) {
+    std::cerr << "error: out of memory\n";
+    return Finish(4);
+  } catch (const std::exception& e) {  // a last resort: every expected error is caught nearer its cause
+    std::cerr << "error: " << e.what() << "\n";
+    return Finish(4);
+  }
 }

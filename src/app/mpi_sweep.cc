@@ -37,6 +37,7 @@ int MpiSweep(const SweepArgs& args, int* argc, char*** argv) {
     mine.shard = std::to_string(rank + 1) + "/" + std::to_string(size);
     mine.quiet = args.quiet || rank != 0;
     mine.report_failures = false;  // the merge reports the failed runs of every rank
+    mine.mpi_rank = true;
     sweep::SweepOutcome outcome;
     rc = SweepCommand(mine, &outcome);
     // 3 is a complete part with failed runs (it merges) or a rank stopped by

@@ -18,6 +18,7 @@ struct SweepArgs {
   std::vector<std::string> overrides;
   std::string shard;  // "k/N"
   bool report_failures = true;  // false: leave the failure report to a later merge (MPI ranks)
+  bool mpi_rank = false;        // a shard of an MPI run: rank 0 merges, any shard count is fine
 };
 
 // Returns the exit code (sweep::RunSweep); `outcome`, if given, tells whether the file

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -51,7 +52,9 @@ int CsvTable::Column(const std::string& name) const {
 }
 
 CsvTable ReadCsv(const std::string& path, bool nan_cells) {
-  std::ifstream in(path);
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) Fail(path, 0, "is a directory, not a CSV file");
+  std::ifstream in(path, std::ios::binary);
   if (!in) Fail(path, 0, std::string("cannot open file (") + std::strerror(errno) + ")");
   CsvTable t;
   t.path = path;
@@ -59,6 +62,11 @@ CsvTable ReadCsv(const std::string& path, bool nan_cells) {
   int ln = 0;
   while (std::getline(in, raw)) {
     ++ln;
+    // a UTF-8 byte order mark (as spreadsheet programs write) is not part of the header
+    if (ln == 1 && raw.compare(0, 3, "\xEF\xBB\xBF") == 0) raw.erase(0, 3);
+    if (const auto nul = raw.find('\0'); nul != std::string::npos)
+      Fail(path, ln, "a NUL byte (character " + std::to_string(nul + 1) +
+                         " of the line); a CSV file holds text: numbers and column names only");
     const std::string line = Trim(raw);
     if (line.empty() || line[0] == '#') continue;
     std::vector<std::string> cells = Split(line);
@@ -66,8 +74,13 @@ CsvTable ReadCsv(const std::string& path, bool nan_cells) {
       t.names = cells;
       t.header_line = ln;
       t.columns.assign(cells.size(), {});
-      for (const std::string& n : cells)
-        if (n.empty()) Fail(path, ln, "empty column name in the header row");
+      for (std::size_t c = 0; c < cells.size(); ++c) {
+        if (cells[c].empty()) Fail(path, ln, "empty column name in the header row");
+        for (std::size_t d = 0; d < c; ++d)
+          if (cells[d] == cells[c])
+            Fail(path, ln, "column '" + cells[c] + "' appears twice in the header row (columns " + std::to_string(d + 1) +
+                               " and " + std::to_string(c + 1) + "); each column may appear once");
+      }
       continue;
     }
     if (cells.size() > t.names.size())
@@ -123,6 +136,17 @@ Route ReadRouteCsv(const std::string& path) {
     if (c_elev >= 0) {
       p.elevation_m = t.columns[c_elev][r];
       if (std::isnan(p.elevation_m)) Fail(path, ln, "elevation_m is empty");
+      // the same limit as grade_permille: the grade from the previous row to this one
+      if (r > 0) {
+        const double g = 1000.0 * (p.elevation_m - pts[r - 1].elevation_m) / (p.position_m - pts[r - 1].position_m);
+        if (!(std::abs(g) <= 100.0)) {
+          std::ostringstream os;
+          os << "elevation_m " << p.elevation_m << " after " << pts[r - 1].elevation_m << " m on line " << t.line[r - 1]
+             << " over " << p.position_m - pts[r - 1].position_m << " m is a grade of " << g
+             << " per mille (allowed: [-100, 100])";
+          Fail(path, ln, os.str());
+        }
+      }
     } else {
       // grade_permille holds from this row to the next
       if (r > 0) {
@@ -216,9 +240,17 @@ void WriteScheduleCsv(const std::string& path, const ControlRecord& record) {
                     c.brake.independent);
       out << buf;
     }
-    if (!out) Fail(path, 0, "write failed");
+    out.flush();
+    if (!out) {
+      out.close();
+      std::remove(tmp.c_str());
+      Fail(path, 0, std::string("write failed (") + std::strerror(errno) + ")");
+    }
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) Fail(path, 0, "cannot move the finished file into place");
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    Fail(path, 0, "cannot move the finished file into place");
+  }
 }
 
 }  // namespace haulsim::io

@@ -77,6 +77,15 @@ std::string StackDetail() {
   std::string detail;
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, FirstDescription, &detail);
   H5Eclear2(H5E_DEFAULT);
+  // a failed system call: "file write failed: time = ..., errno = 28, error message =
+  // 'No space left on device', buf = 0x..., ..." -> "file write failed: No space left on device"
+  const std::string key = "error message = '";
+  if (const auto m = detail.find(key); m != std::string::npos) {
+    const auto end = detail.find('\'', m + key.size());
+    const auto colon = detail.find(':');
+    if (end != std::string::npos && colon != std::string::npos && colon < m)
+      detail = detail.substr(0, colon) + ": " + detail.substr(m + key.size(), end - m - key.size());
+  }
   return detail;
 }
 
@@ -190,6 +199,15 @@ H5File::H5File(const std::string& path, Mode mode) : path_(path) {
 H5File::~H5File() {
   if (id_ >= 0) H5Fclose(id_);
 }
+
+void H5File::Close() {
+  if (id_ < 0) return;
+  const hid_t id = id_;
+  id_ = -1;
+  if (H5Fclose(id) < 0) Fail(path_, "/", "cannot close file (its last writes failed)");
+}
+
+bool Hdf5ObjectsLeftOpen() { return H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL) > 0; }
 
 void H5File::Flush() {
   if (H5Fflush(id_, H5F_SCOPE_LOCAL) < 0) Fail(path_, "/", "cannot flush file");

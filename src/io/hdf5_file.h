@@ -12,6 +12,11 @@ namespace haulsim::io {
 // The current UTC time as ISO 8601 (for the `created_utc` attributes).
 std::string UtcNowIso();
 
+// True if an HDF5 file is still open: one whose close failed (its writes could not be
+// completed). HDF5 1.10 crashes when it closes such a file at exit (H5F__close_cb), so
+// the program then leaves with std::_Exit (the file is unusable anyway).
+bool Hdf5ObjectsLeftOpen();
+
 class Hdf5Error : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -27,6 +32,9 @@ class H5File {
   std::int64_t id() const { return id_; }
   const std::string& path() const { return path_; }
   void Flush();
+  // Closes the file now; throws Hdf5Error if that fails (a write that could not be
+  // completed, e.g. on a full disk), which the destructor cannot report.
+  void Close();
 
   // Writing. Paths are absolute ("/summary/max_draft_force"); parent groups are created.
   void WriteScalar(const std::string& path, double value, const std::string& units);

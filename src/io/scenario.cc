@@ -358,6 +358,9 @@ Scenario LoadScenarioText(const std::string& text, const std::string& path, cons
   Reader route = top.Sub("route");
   const std::string route_given = route.Str("file", std::nullopt);
   const std::string route_file = Resolve(base, route_given);
+  if (fs::is_directory(route_file))
+    route.Fail(route.Node("file"), "file",
+               "= \"" + route_given + "\": " + route_file + " is a directory; route.file must name a route CSV file");
   if (!fs::is_regular_file(route_file))
     route.Fail(route.Node("file"), "file", "= \"" + route_given + "\": route file not found (looked for " + route_file + ")");
   route.Done();
@@ -427,6 +430,9 @@ Scenario LoadScenarioText(const std::string& text, const std::string& path, cons
   if (m.driving.mode == DrivingMode::kSchedule) {
     if (sched.empty()) drv.Fail(drv.Node("mode"), "schedule_file", "is required when driving.mode = \"schedule\"");
     const std::string f = Resolve(base, sched);
+    if (fs::is_directory(f))
+      drv.Fail(drv.Node("schedule_file"), "schedule_file",
+               "= \"" + sched + "\": " + f + " is a directory; driving.schedule_file must name a schedule CSV file");
     if (!fs::is_regular_file(f))
       drv.Fail(drv.Node("schedule_file"), "schedule_file",
                "= \"" + sched + "\": schedule file not found (looked for " + f + ")");

@@ -78,6 +78,9 @@ StudySpec LoadStudyText(const std::string& text, const std::string& path, const 
   top.Str("description", "");
   const std::string scen = top.Str("scenario", std::nullopt);
   st.scenario_path = (fs::path(scen).is_absolute() ? fs::path(scen) : base / scen).lexically_normal().string();
+  if (fs::is_directory(st.scenario_path))
+    top.Fail(top.Node("scenario"), "scenario",
+             "= \"" + scen + "\": " + st.scenario_path + " is a directory; scenario must name the base scenario TOML file");
   if (!fs::is_regular_file(st.scenario_path))
     top.Fail(top.Node("scenario"), "scenario", "= \"" + scen + "\": file not found (looked for " + st.scenario_path + ")");
   out.insert_or_assign("scenario", st.scenario_path);
@@ -329,6 +332,18 @@ StudySpec LoadStudyText(const std::string& text, const std::string& path, const 
     }
     out.insert_or_assign("calibration", std::move(out_cal));
   }
+
+  // parameter names are /design column names and must tell the columns apart
+  for (std::size_t i = 0; i < st.parameters.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (st.parameters[i].name == st.parameters[j].name) {
+        const ParameterSpec& a = st.parameters[j];
+        const ParameterSpec& b = st.parameters[i];
+        throw InputError(path + (b.line > 0 ? ":" + std::to_string(b.line) : "") + ": parameter[" + std::to_string(i + 1) +
+                         "] name = \"" + b.name + "\" is already the name of parameter[" + std::to_string(j + 1) + "]" +
+                         (a.line > 0 ? " (line " + std::to_string(a.line) + ")" : "") +
+                         "; names must be unique (give each [[parameter]] its own name)");
+      }
 
   // design checks that need the counts
   const int P = static_cast<int>(st.parameters.size());

@@ -9,6 +9,8 @@ namespace fs = std::filesystem;
 
 
 std::string ReadText(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw InputError(path + ": is a directory, not a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open scenario file");
   std::ostringstream os;
@@ -74,6 +76,9 @@ toml::table ResolveIncludes(toml::table self, const std::string& path, int depth
       if (!fs::exists(p))
         throw InputError(path + ":" + std::to_string(inc->source().begin.line) + ": include \"" + f +
                          "\": file not found (looked for " + p + ")");
+      if (fs::is_directory(p))
+        throw InputError(path + ":" + std::to_string(inc->source().begin.line) + ": include \"" + f + "\": " + p +
+                         " is a directory, not a file");
       toml::table lib = LoadWithIncludes(p, depth + 1);
       MergeInto(merged, lib);
     }
@@ -121,19 +126,26 @@ void ApplyOverride(toml::table& root, const std::string& spec) {
 
 // TOML emitter for the resolved scenario: numbers in their shortest round-trip form
 // (std::to_chars), so 9.8 prints as 9.8 and every value reads back bit for bit.
+// Strings go through toml++'s formatter, which escapes every character TOML does not
+// allow raw (quotes, backslashes, control characters); always as a basic "..." string.
+void EmitString(std::ostream& os, const std::string& text) {
+  os << toml::toml_formatter(toml::value<std::string>(text), toml::format_flags::allow_unicode_strings);
+}
+
+// A key as written: bare if TOML allows it bare, else a quoted string.
+void EmitKey(std::ostream& os, std::string_view key) {
+  bool bare = !key.empty();
+  for (char c : key)
+    if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-')) bare = false;
+  if (bare)
+    os << key;
+  else
+    EmitString(os, std::string(key));
+}
+
 void EmitValue(std::ostream& os, const toml::node& n) {
   if (n.is_string()) {
-    os << '"';
-    const std::string text = *n.value<std::string>();
-    for (char c : text) {
-      if (c == '"' || c == '\\') os << '\\';
-      if (c == '\n') {
-        os << "\\n";
-        continue;
-      }
-      os << c;
-    }
-    os << '"';
+    EmitString(os, *n.value<std::string>());
   } else if (n.is_integer()) {
     os << *n.value<std::int64_t>();
   } else if (n.is_floating_point()) {
@@ -168,7 +180,8 @@ void EmitKeys(std::ostream& os, const toml::table& t, const std::string& header_
       os << "\n" << header_line << "\n";
       header = true;
     }
-    os << k.str() << " = ";
+    EmitKey(os, k.str());
+    os << " = ";
     EmitValue(os, v);
     os << "\n";
   }
@@ -192,6 +205,27 @@ void EmitTable(std::ostream& os, const toml::table& t, const std::string& name) 
     const std::string sub = name.empty() ? std::string(k.str()) : name + "." + std::string(k.str());
     for (const auto& e : *v.as_array()) EmitKeys(os, *e.as_table(), "[[" + sub + "]]", true);
   }
+}
+
+std::string TomlFileKind(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) return "";
+  {
+    std::ifstream in(path, std::ios::binary);
+    char sig[8] = {};
+    in.read(sig, sizeof sig);
+    if (in.gcount() == 8 && std::string(sig, 8) == std::string("\x89HDF\r\n\x1a\n", 8)) return "hdf5";
+  }
+  try {
+    const toml::table t = toml::parse(ReadText(path), path);
+    if (t.contains("scenario") && (t.contains("parameter") || t.contains("design") || t.contains("samples") ||
+                                   t.contains("outputs")))
+      return "study";
+    if (t.contains("model") && t.contains("campaign")) return "calibration";
+    if (t.contains("consist") || t.contains("route") || t.contains("vehicle_types")) return "scenario";
+  } catch (const std::exception&) {
+  }
+  return "";
 }
 
 }  // namespace haulsim::io

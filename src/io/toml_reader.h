@@ -20,6 +20,11 @@ namespace haulsim::io {
 
 std::string ReadText(const std::string& path);
 toml::table ParseToml(const std::string& path);
+// What a file looks like, for messages that point to the right subcommand: "hdf5"
+// (an HDF5 file), or by its top-level keys "study" (scenario with parameter, design,
+// samples or outputs), "calibration" (model and campaign), "scenario" (consist, route
+// or vehicle_types); "" if none of these (or not readable TOML).
+std::string TomlFileKind(const std::string& path);
 // Parses TOML text; `path` names it in messages.
 toml::table ParseTomlText(const std::string& text, const std::string& path);
 void MergeInto(toml::table& dst, toml::table& src);

@@ -326,6 +326,7 @@ void TripFileWriter::Commit(const TrainModel& m, const TripResult& r) {
     w.committed = true;
     return;
   }
+  w.file->Close();  // throws if the last writes failed; the destructor then removes the partial file
   w.file.reset();
 
   // into place (this replaces a previous file only now)

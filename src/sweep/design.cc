@@ -1,3 +1,5 @@
+#include <cstdint>
+#include <stdexcept>
 #include "sweep/design.h"
 
 #include <algorithm>
@@ -102,15 +104,43 @@ double SobolPoint(std::uint64_t index, int dim) {
 }
 
 std::size_t DesignRows(const DesignSpec& s, int P) {
+  std::size_t n = 1;
+  const auto times = [&n](std::size_t k) {
+    if (k != 0 && n > SIZE_MAX / k) throw std::length_error("the run count overflows");
+    n *= k;
+  };
   switch (s.method) {
-    case DesignMethod::kGrid: {
-      std::size_t n = 1;
-      for (int l : s.grid_levels) n *= static_cast<std::size_t>(l);
+    case DesignMethod::kGrid:
+      for (int l : s.grid_levels) times(static_cast<std::size_t>(std::max(l, 0)));
       return n;
-    }
-    case DesignMethod::kSaltelli: return static_cast<std::size_t>(s.samples) * static_cast<std::size_t>(P + 2);
-    case DesignMethod::kMorris: return static_cast<std::size_t>(s.samples) * static_cast<std::size_t>(P + 1);
-    default: return static_cast<std::size_t>(s.samples);
+    case DesignMethod::kSaltelli:
+      times(static_cast<std::size_t>(std::max(s.samples, 0)));
+      times(static_cast<std::size_t>(P + 2));
+      return n;
+    case DesignMethod::kMorris:
+      times(static_cast<std::size_t>(std::max(s.samples, 0)));
+      times(static_cast<std::size_t>(P + 1));
+      return n;
+    default: return static_cast<std::size_t>(std::max(s.samples, 0));
+  }
+}
+
+std::string DesignRowsText(const DesignSpec& s, int P) {
+  std::string text;
+  const auto factor = [&text](std::size_t k) { text += (text.empty() ? "" : " x ") + std::to_string(k); };
+  switch (s.method) {
+    case DesignMethod::kGrid:
+      for (int l : s.grid_levels) factor(static_cast<std::size_t>(std::max(l, 0)));
+      return text + " (grid levels per parameter)";
+    case DesignMethod::kSaltelli:
+      factor(static_cast<std::size_t>(s.samples));
+      factor(static_cast<std::size_t>(P + 2));
+      return text + " (samples x (P + 2))";
+    case DesignMethod::kMorris:
+      factor(static_cast<std::size_t>(s.samples));
+      factor(static_cast<std::size_t>(P + 1));
+      return text + " (samples x (P + 1))";
+    default: return std::to_string(s.samples) + " (samples)";
   }
 }
 

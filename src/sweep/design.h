@@ -42,6 +42,11 @@ struct Design {
 // is not a power of two).
 Design BuildDesign(const DesignSpec& spec, int P);
 // Number of rows the spec yields.
+// Throws std::length_error if the count does not fit a size_t.
 std::size_t DesignRows(const DesignSpec& spec, int P);
+// The product that gives the run count, as text ("1000 x 1000 x ... (grid levels per parameter)").
+std::string DesignRowsText(const DesignSpec& spec, int P);
+// The most runs a design may have (the largest samples a study may ask for).
+constexpr std::size_t kMaxDesignRuns = 10000000;
 
 }  // namespace haulsim::sweep

@@ -1,5 +1,6 @@
 // Run plans: designs mapped to parameter values, and each run's model.
 #include <algorithm>
+#include <filesystem>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -11,10 +12,12 @@
 #include "io/hdf5_file.h"
 #include "io/parameters.h"
 #include "io/scenario.h"
+#include "io/toml_reader.h"
 #include "sweep/rng.h"
 #include "sweep/sweep.h"
 
 namespace haulsim::sweep {
+namespace fs = std::filesystem;
 namespace {
 
 Distribution ToDistribution(const io::DistributionSpec& d) {
@@ -233,6 +236,23 @@ RunPlan MakePlan(const io::StudySpec& study, const std::string* base_resolved) {
                                                   : study.grid_levels;
     s.grid_levels.push_back(levels);
   }
+  // the run count, checked before anything is allocated for it
+  {
+    std::size_t runs = 0;
+    bool overflow = false;
+    try {
+      runs = DesignRows(s, P);
+    } catch (const std::length_error&) {
+      overflow = true;
+    }
+    if (overflow || runs > kMaxDesignRuns)
+      throw io::InputError(study.path + ": design \"" + m + "\" has " + DesignRowsText(s, P) + " = " +
+                           (overflow ? std::string("more than 1.8e19") : std::to_string(runs)) +
+                           " runs; at most " + std::to_string(kMaxDesignRuns) +
+                           " are allowed (lower grid_levels or the levels of a parameter, or samples)");
+    if (runs == 0)
+      throw io::InputError(study.path + ": design \"" + m + "\" has " + DesignRowsText(s, P) + " = 0 runs");
+  }
   try {
     plan.design = BuildDesign(s, P);
   } catch (const std::exception& e) {
@@ -396,7 +416,38 @@ RunResult ExecuteRun(const RunPlan& plan, std::size_t k) {
   return out;
 }
 
+void CheckSweepFile(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw io::InputError(path + ": is a directory, not a sweep file");
+  if (!fs::is_regular_file(path, ec)) throw io::InputError(path + ": file not found");
+  const std::string kind = io::TomlFileKind(path);
+  if (kind != "hdf5") {
+    std::string hint;
+    if (kind == "study") hint = " (it is a study file: run it with `haulsim sweep " + path + " -o OUT.h5`)";
+    if (kind == "scenario") hint = " (it is a scenario file: run it with `haulsim run " + path + " -o OUT.h5`)";
+    if (kind == "calibration") hint = " (it is a calibration file: run it with `haulsim calibrate`)";
+    throw io::InputError(path + ": this is not a sweep file: not an HDF5 file" + hint +
+                         "; a sweep file is what `haulsim sweep STUDY.toml -o OUT.h5` writes");
+  }
+  bool design = false, status = false, history = false;
+  try {
+    io::H5File f(path, io::H5File::Mode::kRead);
+    design = f.Exists("/design/values");
+    status = f.Exists("/runs/status");
+    history = f.Exists("/history/time");
+  } catch (const io::Hdf5Error& e) {
+    throw io::InputError(path + ": cannot open it as a sweep file: " + e.what());
+  }
+  if (!design || !status)
+    throw io::InputError(path + ": this is not a sweep file" +
+                         (history ? std::string(": it is a trip file (from `haulsim run`), which has /history but no "
+                                                "/design/values and /runs/status")
+                                  : std::string(": it has no /design/values and /runs/status")) +
+                         "; a sweep file is what `haulsim sweep STUDY.toml -o OUT.h5` writes");
+}
+
 RunPlan PlanFromSweepFile(const std::string& sweep_path) {
+  CheckSweepFile(sweep_path);
   io::H5File f(sweep_path, io::H5File::Mode::kRead);
   const std::string text = f.ReadAttrString("/", "study_toml");
   const std::string spath = f.ReadAttrString("/", "study_path");

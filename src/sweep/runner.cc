@@ -1,14 +1,22 @@
 // The sweep runner: OpenMP over runs, a journal of finished runs, one HDF5 writer.
+#include <fcntl.h>
 #include <omp.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <deque>
 #include <filesystem>
@@ -31,14 +39,17 @@ namespace haulsim::sweep {
 namespace fs = std::filesystem;
 namespace {
 
-std::atomic<bool> g_interrupted{false};
+std::atomic<int> g_interrupted{0};  // the signal that stops the sweep, 0 if none
 constexpr std::size_t kMessageWidth = 512;  // bytes of /runs/message per run (longer ones are cut)
-extern "C" void OnSigint(int) { g_interrupted = true; }
+extern "C" void OnStopSignal(int sig) { g_interrupted = sig; }
+constexpr int kMaxThreads = 1024;  // --threads above this is refused
 
 
 // --- journal: one line per finished run -------------------------------------------
 //   R <run> <status> <n> <hexfloat outputs...> <hex message> <checksum>
-// A torn last line (no newline, bad checksum) is ignored.
+// Every field is checked before a record is used; a record that fails any check (a
+// torn or damaged line, a run outside the design, a wrong output count, a status other
+// than 1 or -1, a message that is not hex) is ignored and counted.
 std::uint64_t Checksum(const std::string& s) {
   std::uint64_t h = 1469598103934665603ULL;
   for (unsigned char c : s) h = (h ^ c) * 1099511628211ULL;
@@ -55,12 +66,27 @@ std::string Hex(const std::string& s) {
   return out.empty() ? "-" : out;
 }
 
-std::string Unhex(const std::string& s) {
-  if (s == "-") return {};
-  std::string out;
-  for (std::size_t i = 0; i + 1 < s.size(); i += 2) out += static_cast<char>(std::stoi(s.substr(i, 2), nullptr, 16));
-  return out;
+int HexDigit(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
 }
+
+// false if `s` is not "-" or an even number of hex digits
+bool Unhex(const std::string& s, std::string& out) {
+  out.clear();
+  if (s == "-") return true;
+  if (s.empty() || s.size() % 2 != 0 || s.size() > 2 * 65536) return false;
+  for (std::size_t i = 0; i < s.size(); i += 2) {
+    const int hi = HexDigit(s[i]), lo = HexDigit(s[i + 1]);
+    if (hi < 0 || lo < 0) return false;
+    out += static_cast<char>(hi * 16 + lo);
+  }
+  return true;
+}
+
+std::string JournalHeader(const std::string& hash) { return "haulsim-journal 1 " + hash; }
 
 std::string JournalLine(const RunResult& r) {
   std::ostringstream os;
@@ -75,46 +101,175 @@ std::string JournalLine(const RunResult& r) {
   return body + " " + std::to_string(Checksum(body)) + "\n";
 }
 
-bool ParseJournalLine(const std::string& line, RunResult& r) {
+bool ParseCount(const std::string& t, std::size_t& v) {
+  if (t.empty() || t.size() > 19) return false;
+  const auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+  return ec == std::errc() && p == t.data() + t.size();
+}
+
+// A record of a plan with `runs` runs and `outputs` outputs, every field checked.
+bool ParseJournalLine(const std::string& line, std::size_t runs, std::size_t outputs, RunResult& r) {
   const auto sp = line.rfind(' ');
   if (sp == std::string::npos) return false;
   const std::string body = line.substr(0, sp);
   if (std::to_string(Checksum(body)) != line.substr(sp + 1)) return false;
+  std::vector<std::string> tok;
   std::istringstream is(body);
-  std::string tag, msg;
-  std::size_t n = 0;
-  if (!(is >> tag >> r.run >> r.status >> n) || tag != "R") return false;
-  r.outputs.resize(n);
-  for (double& v : r.outputs) {
-    std::string t;
-    if (!(is >> t)) return false;
-    v = std::strtod(t.c_str(), nullptr);
+  for (std::string t; is >> t;) {
+    tok.push_back(t);
+    if (tok.size() > outputs + 5) return false;  // more fields than a record of this plan has
   }
-  if (!(is >> msg)) return false;
-  r.message = Unhex(msg);
+  std::size_t n = 0;
+  if (tok.size() != outputs + 5 || tok[0] != "R" || !ParseCount(tok[1], r.run) || r.run >= runs ||
+      !ParseCount(tok[3], n) || n != outputs)
+    return false;
+  if (tok[2] == "1")
+    r.status = 1;
+  else if (tok[2] == "-1")
+    r.status = -1;
+  else
+    return false;
+  r.outputs.assign(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string& t = tok[4 + i];
+    char* end = nullptr;
+    r.outputs[i] = std::strtod(t.c_str(), &end);
+    if (end == t.c_str() || *end != '\0') return false;
+  }
+  return Unhex(tok[4 + n], r.message);
+}
+
+// What --resume found in a journal.
+struct JournalScan {
+  enum class Header { kNone, kEmpty, kOurs, kForeign, kDamaged } header = Header::kNone;
+  std::string first_line;          // the header line as found
+  std::vector<RunResult> records;  // the valid records
+  std::size_t ignored = 0;         // complete lines that are not valid records
+  bool torn = false;               // the last line has no newline (a torn record)
+};
+
+bool LooksLikeHeader(const std::string& line) {
+  static const std::string pre = "haulsim-journal 1 ";
+  if (line.size() != pre.size() + 16 || line.compare(0, pre.size(), pre) != 0) return false;
+  for (std::size_t i = pre.size(); i < line.size(); ++i)
+    if (HexDigit(line[i]) < 0 || std::isupper(static_cast<unsigned char>(line[i]))) return false;
   return true;
 }
 
-// Reads the journal; returns false if its header names another study.
-bool ReadJournal(const std::string& path, const std::string& hash, std::vector<RunResult>& out, std::string* header) {
-  std::ifstream in(path);
-  if (!in) return true;
-  std::string line;
-  if (!std::getline(in, line)) return true;
-  if (header) *header = line;
-  if (line != "haulsim-journal 1 " + hash) return false;
-  while (std::getline(in, line)) {
-    if (in.eof()) break;  // no newline: a torn last record
+JournalScan ScanJournal(const std::string& path, const RunPlan& plan) {
+  JournalScan s;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return s;
+  std::ostringstream os;
+  os << in.rdbuf();
+  const std::string text = os.str();
+  std::size_t a = 0;
+  const std::string expected = JournalHeader(plan.hash);
+  bool first = true;
+  while (a < text.size()) {
+    const std::size_t nl = text.find('\n', a);
+    const bool complete = nl != std::string::npos;
+    const std::string line = text.substr(a, complete ? nl - a : std::string::npos);
+    a = complete ? nl + 1 : text.size();
+    if (first) {
+      first = false;
+      s.first_line = line;
+      if (line == expected && complete)
+        s.header = JournalScan::Header::kOurs;
+      else if (!complete && expected.compare(0, line.size(), line) == 0)
+        s.header = JournalScan::Header::kEmpty;  // a kill while the header was written
+      else if (LooksLikeHeader(line))
+        s.header = JournalScan::Header::kForeign;
+      else
+        s.header = JournalScan::Header::kDamaged;
+      continue;
+    }
+    if (!complete) {
+      s.torn = true;
+      break;
+    }
     RunResult r;
-    if (ParseJournalLine(line, r)) out.push_back(r);
+    if (ParseJournalLine(line, plan.rows, plan.study.outputs.size(), r))
+      s.records.push_back(std::move(r));
+    else
+      ++s.ignored;
   }
-  return true;
+  if (first) s.header = JournalScan::Header::kEmpty;  // an empty file
+  return s;
 }
+
+// --- the lock file: one writer per sweep file ------------------------------------------
+// OUT.h5.lock, held with flock(2) for the whole sweep; it names the running process.
+// The holder removes it at the end. A process that opened the file just before it was
+// removed finds, after taking the lock, that the path names another file, and retries.
+class SweepLock {
+ public:
+  SweepLock() = default;
+  SweepLock(const SweepLock&) = delete;
+  SweepLock& operator=(const SweepLock&) = delete;
+  ~SweepLock() { Release(); }
+
+  // "" once the lock is held; otherwise why not (`refused`: another process holds it)
+  std::string Acquire(const std::string& path, const std::string& out, bool* refused) {
+    *refused = false;
+    for (int attempt = 0; attempt < 10; ++attempt) {
+      const int fd = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+      if (fd < 0)
+        return "cannot create the lock file " + path + ": " + std::strerror(errno) +
+               " (a sweep writes OUT.h5, OUT.h5.journal and OUT.h5.lock in the directory of OUT.h5)";
+      if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+        const int e = errno;
+        std::string holder;
+        if (e == EWOULDBLOCK) {
+          char buf[512];
+          const ssize_t n = pread(fd, buf, sizeof buf - 1, 0);
+          if (n > 0) holder.assign(buf, static_cast<std::size_t>(n));
+          while (!holder.empty() && (holder.back() == '\n' || holder.back() == '\r')) holder.pop_back();
+        }
+        close(fd);
+        if (e != EWOULDBLOCK) return "cannot lock " + path + ": " + std::strerror(e);
+        *refused = true;
+        return out + " is being written by another haulsim sweep (" + (holder.empty() ? "unknown process" : holder) +
+               "; lock file " + path + "); wait for it to end, or stop it first";
+      }
+      struct stat held {}, named {};
+      if (fstat(fd, &held) != 0 || stat(path.c_str(), &named) != 0 || held.st_ino != named.st_ino ||
+          held.st_dev != named.st_dev) {
+        close(fd);  // removed (or replaced) by its last holder meanwhile: try again
+        continue;
+      }
+      char host[256] = "?";
+      gethostname(host, sizeof host - 1);
+      const std::string who = "pid " + std::to_string(getpid()) + " on " + host + ", started " + io::UtcNowIso() + "\n";
+      if (ftruncate(fd, 0) != 0 || pwrite(fd, who.data(), who.size(), 0) != static_cast<ssize_t>(who.size())) {
+        const int e = errno;
+        unlink(path.c_str());
+        close(fd);
+        return "cannot write the lock file " + path + ": " + std::strerror(e);
+      }
+      fd_ = fd;
+      path_ = path;
+      return "";
+    }
+    return "cannot take the lock file " + path + " (it keeps being replaced)";
+  }
+
+  void Release() {
+    if (fd_ < 0) return;
+    unlink(path_.c_str());  // while held: a waiting process then retries on a new file
+    close(fd_);
+    fd_ = -1;
+  }
+
+ private:
+  int fd_ = -1;
+  std::string path_;
+};
 
 // --- the sweep file ------------------------------------------------------------------
 void WriteSkeleton(const RunPlan& plan, const std::string& path, const std::string& shard = "1/1") {
   const std::string partial = path + ".partial";
-  {
+  try {
     io::H5File f(partial, io::H5File::Mode::kCreate);
     const std::size_t N = plan.rows, P = plan.P();
     f.SetAttr("/", "haulsim_version", HAULSIM_VERSION);
@@ -154,28 +309,41 @@ void WriteSkeleton(const RunPlan& plan, const std::string& path, const std::stri
     std::vector<std::string> lim;
     for (const io::LimitSpec& l : plan.study.limits) lim.push_back(l.text);
     f.SetAttrStrings("/results", "limits", lim);
+    f.Close();  // a failed write shows here, before the file is moved into place
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(partial, ec);
+    throw;
   }
   fs::rename(partial, path);
 }
 
 void WriteResult(io::H5File& f, const RunPlan& plan, const RunResult& r) {
+  if (r.run >= plan.rows || r.outputs.size() != plan.study.outputs.size())
+    throw std::logic_error("WriteResult: run " + std::to_string(r.run) + " with " + std::to_string(r.outputs.size()) +
+                           " outputs does not fit the plan");
   for (std::size_t o = 0; o < plan.study.outputs.size(); ++o)
     f.WriteElement("/results/" + plan.study.outputs[o], r.run, r.outputs[o]);
   if (!r.message.empty()) f.WriteElementFixedString("/runs/message", r.run, r.message);
   f.WriteElementInt("/runs/status", r.run, r.status);  // the commit marker, last
 }
 
-bool FileMatches(const std::string& path, const std::string& hash, std::string* found, bool* readable) {
+bool FileMatches(const std::string& path, const std::string& hash, std::string* found, bool* readable,
+                 std::string* why) {
   try {
     io::H5File f(path, io::H5File::Mode::kRead);
     *readable = f.Exists("/runs/status") && f.Exists("/design/values");
     *found = f.ReadAttrString("/", "study_hash");
     return *found == hash;
-  } catch (const std::exception&) {
+  } catch (const std::exception& e) {
     *readable = false;
+    if (why) *why = e.what();
     return false;
   }
 }
+
+// HDF5 refused to open a file because another process holds its lock
+bool IsHdf5LockError(const std::string& why) { return why.find("lock") != std::string::npos; }
 
 void Progress(std::size_t done, std::size_t failed, std::size_t total, double elapsed, bool tty, bool final) {
   const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
@@ -214,6 +382,7 @@ void WriteHistories(const RunPlan& plan, const std::string& out, bool quiet) {
     for (std::size_t k = 0; k < idx.size() && k < static_cast<std::size_t>(st.keep_worst); ++k) keep.insert(idx[k]);
   }
   for (std::size_t run : keep) {
+    if (g_interrupted) break;  // the sweep reports it; --resume replays the rest
     const std::string group = "/histories/run_" + std::to_string(run);
     if (f.Exists(group + "/history/time")) continue;
     TrainModel m = BuildRunModel(plan, run);
@@ -227,9 +396,63 @@ void WriteHistories(const RunPlan& plan, const std::string& out, bool quiet) {
   f.Flush();
 }
 
-}  // namespace
+// --- the journal file -------------------------------------------------------------------
+// Writes `s` and makes it durable; false (errno set) if any step fails.
+bool WriteDurably(std::FILE* f, const std::string& s) {
+  if (std::fwrite(s.data(), 1, s.size(), f) != s.size()) return false;
+  if (std::fflush(f) != 0) return false;
+  return fdatasync(fileno(f)) == 0;
+}
 
-int RunSweep(const RunPlan& plan, const SweepOptions& o, SweepOutcome* outcome) {
+// A new journal at `path` holding the header and `records`, written beside it and
+// renamed into place; "" or why it failed.
+std::string WriteJournal(const std::string& path, const std::string& hash, const std::vector<RunResult>& records) {
+  const std::string tmp = path + ".partial";
+  std::FILE* f = std::fopen(tmp.c_str(), "w");
+  if (!f) return "cannot create " + tmp + ": " + std::strerror(errno);
+  std::string text = JournalHeader(hash) + "\n";
+  for (const RunResult& r : records) text += JournalLine(r);
+  const bool ok = WriteDurably(f, text);
+  const int e = errno;
+  if (std::fclose(f) != 0 || !ok) {
+    std::remove(tmp.c_str());
+    return "cannot write " + tmp + ": " + std::strerror(ok ? errno : e);
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int e2 = errno;
+    std::remove(tmp.c_str());
+    return "cannot rename " + tmp + " to " + path + ": " + std::strerror(e2);
+  }
+  return "";
+}
+
+int SignalExitCode(int sig) { return 128 + sig; }
+const char* SignalName(int sig) { return sig == SIGTERM ? "SIGTERM" : "SIGINT (Ctrl-C)"; }
+
+// SIGINT and SIGTERM set g_interrupted for as long as it lives
+class InterruptGuard {
+ public:
+  InterruptGuard() {
+    g_interrupted = 0;
+    struct sigaction sa {};
+    sa.sa_handler = OnStopSignal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~InterruptGuard() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  InterruptGuard(const InterruptGuard&) = delete;
+  InterruptGuard& operator=(const InterruptGuard&) = delete;
+
+ private:
+  struct sigaction old_int_ {}, old_term_ {};
+};
+
+
+int RunSweepLocked(const RunPlan& plan, const SweepOptions& o, SweepOutcome* outcome) {
   const std::string& out = o.output;
   const std::string journal = out + ".journal";
   const std::string shard_text = std::to_string(o.shard) + "/" + std::to_string(o.shards);
@@ -243,17 +466,19 @@ int RunSweep(const RunPlan& plan, const SweepOptions& o, SweepOutcome* outcome) 
               << " exists; use --resume to continue that sweep or --overwrite to replace it\n";
     return 2;
   }
+  bool journal_ok = false;  // the journal on disk is whole: header and complete, valid records
   if (o.resume) {
     if (!fs::exists(out) && !fs::exists(journal)) {
       std::cerr << "error: --resume: " << out << " does not exist; nothing to resume\n";
       return 2;
     }
-    std::string found, header;
+    std::string found;
     bool readable = false;
-    const bool match = fs::exists(out) && FileMatches(out, plan.hash, &found, &readable);
-    if (!ReadJournal(journal, plan.hash, journaled, &header)) {
-      std::cerr << "error: --resume: " << journal << " belongs to a different study or seed (" << header
-                << ", this study is " << plan.hash << "); refusing to mix them\n";
+    std::string why_unreadable;
+    const bool match = fs::exists(out) && FileMatches(out, plan.hash, &found, &readable, &why_unreadable);
+    if (fs::exists(out) && !readable && IsHdf5LockError(why_unreadable)) {
+      std::cerr << "error: --resume: " << out << " is open in another program (HDF5 refused to lock it: "
+                << why_unreadable << "); close it (an h5py reader, plot_sweep.py) and resume again\n";
       return 2;
     }
     if (fs::exists(out) && readable && match) {
@@ -269,7 +494,54 @@ int RunSweep(const RunPlan& plan, const SweepOptions& o, SweepOutcome* outcome) 
                 << ", this study and seed give " << plan.hash << "); refusing to resume it\n";
       return 2;
     }
-    if (!readable || fs::exists(journal)) {
+    const bool have_journal = fs::exists(journal);
+    if (have_journal) {
+      if (fs::is_directory(journal)) {
+        std::cerr << "error: --resume: " << journal << " is a directory, not a sweep journal\n";
+        return 2;
+      }
+      JournalScan js = ScanJournal(journal, plan);
+      using H = JournalScan::Header;
+      if (js.header == H::kForeign) {
+        std::cerr << "error: --resume: " << journal << " belongs to a different study or seed (its header is \""
+                  << js.first_line << "\", this study is " << plan.hash << "); refusing to mix them\n";
+        return 2;
+      }
+      if (js.header == H::kDamaged && !(readable && match)) {
+        std::cerr << "error: --resume: the header of " << journal << " is damaged (its first line is \""
+                  << js.first_line.substr(0, 80) << "\", expected \"" << JournalHeader(plan.hash) << "\"), and "
+                  << (fs::exists(out) ? out + " is unreadable" : out + " does not exist")
+                  << ", so nothing confirms that its " << js.records.size()
+                  << " valid record(s) belong to this study; move the journal away to start over (the file "
+                     "is kept), or use --overwrite\n";
+        return 2;
+      }
+      if (js.header == H::kDamaged)
+        std::cerr << "sweep: warning: the header of " << journal << " is damaged (first line \""
+                  << js.first_line.substr(0, 80) << "\"); " << out
+                  << " has this study's hash, so the journal's records are used\n";
+      if (js.header == H::kEmpty) std::cerr << "sweep: " << journal << " holds no records (empty or a torn header)\n";
+      if (js.ignored)
+        std::cerr << "sweep: warning: ignored " << js.ignored << " damaged or invalid record(s) in " << journal
+                  << " (bad checksum, or a field out of range for this study); those runs are run again\n";
+      if (js.torn) std::cerr << "sweep: " << journal << " ends in a torn record (a kill mid-write); it is dropped\n";
+      const bool pristine = js.header == H::kOurs && js.ignored == 0 && !js.torn;
+      if (!pristine) {
+        // the journal is rewritten whole (header and the valid records); a damaged one
+        // is kept beside it for inspection
+        if (js.header == H::kDamaged || js.ignored) {
+          fs::copy_file(journal, journal + ".damaged", fs::copy_options::overwrite_existing);
+          std::cerr << "sweep: the damaged journal is kept as " << journal << ".damaged\n";
+        }
+        if (const std::string e = WriteJournal(journal, plan.hash, js.records); !e.empty()) {
+          std::cerr << "error: --resume: " << e << "\n";
+          return 4;
+        }
+      }
+      journaled = std::move(js.records);
+      journal_ok = true;
+    }
+    if (!readable || have_journal) {
       // a kill may have caught the writer mid-fold, leaving the file unreadable or with
       // half-written strings: the journal holds every finished run, so the file is
       // rebuilt from the design and the journal
@@ -288,25 +560,20 @@ int RunSweep(const RunPlan& plan, const SweepOptions& o, SweepOutcome* outcome) 
   } else {
     if (fs::exists(out)) fs::remove(out);
     fs::remove(journal);
-    try {
-      WriteSkeleton(plan, out, shard_text);
-    } catch (const io::Hdf5Error& e) {
-      std::cerr << "error: " << e.what() << "\n";
-      return 4;
-    }
+    WriteSkeleton(plan, out, shard_text);
   }
 
   // the journal: fold earlier records into the file, then append new ones
-  std::FILE* jf = nullptr;
-  {
-    const bool fresh = !fs::exists(journal);
-    jf = std::fopen(journal.c_str(), "a");
-    if (!jf) {
-      std::cerr << "error: cannot open " << journal << " for writing\n";
+  if (!journal_ok) {
+    if (const std::string e = WriteJournal(journal, plan.hash, {}); !e.empty()) {
+      std::cerr << "error: " << e << "\n";
       return 4;
     }
-    if (fresh) std::fprintf(jf, "haulsim-journal 1 %s\n", plan.hash.c_str());
-    std::fflush(jf);
+  }
+  std::FILE* jf = std::fopen(journal.c_str(), "a");
+  if (!jf) {
+    std::cerr << "error: cannot open " << journal << " for writing: " << std::strerror(errno) << "\n";
+    return 4;
   }
   try {
     io::H5File f(out, io::H5File::Mode::kReadWrite);
@@ -351,7 +618,7 @@ int RunSweep(const RunPlan& plan, const SweepOptions& o, SweepOutcome* outcome) 
   bool finished = false;
   std::atomic<bool> stop{false};
   std::atomic<std::size_t> done_count{already}, failed_count{n_failed};
-  std::string writer_error;
+  std::string writer_error, journal_error;
   const auto t0 = std::chrono::steady_clock::now();
   const bool tty = isatty(STDERR_FILENO);
   std::thread writer([&] {
@@ -381,26 +648,30 @@ int RunSweep(const RunPlan& plan, const SweepOptions& o, SweepOutcome* outcome) 
         }
       }
     } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lk(mu);
       writer_error = e.what();
       stop = true;
     }
   });
 
-  g_interrupted = false;
-  auto old_handler = std::signal(SIGINT, OnSigint);
   bool aborted = false;
   std::string abort_msg;
   const long n_pending = static_cast<long>(pending.size());
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+  // no more threads than runs to do (the results do not depend on the thread count)
+  const int team = static_cast<int>(std::max<long>(1, std::min<long>(threads, n_pending)));
+#pragma omp parallel for schedule(dynamic, 1) num_threads(team)
   for (long i = 0; i < n_pending; ++i) {
     if (stop || g_interrupted) continue;
     RunResult r = ExecuteRun(plan, pending[static_cast<std::size_t>(i)]);
     {
       std::lock_guard<std::mutex> lk(mu);
-      const std::string line = JournalLine(r);
-      std::fwrite(line.data(), 1, line.size(), jf);
-      std::fflush(jf);
-      fdatasync(fileno(jf));
+      if (!journal_error.empty()) continue;  // the journal failed: this run does not count
+      // a run counts as finished only once its record is on disk
+      if (!WriteDurably(jf, JournalLine(r))) {
+        journal_error = std::strerror(errno);
+        stop = true;
+        continue;
+      }
       ++done_count;
       if (r.status < 0) {
         ++failed_count;
@@ -414,7 +685,6 @@ int RunSweep(const RunPlan& plan, const SweepOptions& o, SweepOutcome* outcome) 
     }
     cv.notify_one();
   }
-  std::signal(SIGINT, old_handler);
   {
     std::lock_guard<std::mutex> lk(mu);
     finished = true;
@@ -424,9 +694,15 @@ int RunSweep(const RunPlan& plan, const SweepOptions& o, SweepOutcome* outcome) 
   std::fclose(jf);
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!o.quiet) Progress(done_count - already, failed_count, total - already, elapsed, tty, true);
+  if (!journal_error.empty()) {
+    std::cerr << "error: cannot write the journal " << journal << ": " << journal_error << "; the sweep stopped. "
+              << done_count << " of " << total << " runs are safely recorded; free space (or fix the file system) and "
+              << "continue with --resume\n";
+    return 4;
+  }
   if (!writer_error.empty()) {
     std::cerr << "error: writing " << out << ": " << writer_error << " (the journal " << journal
-              << " keeps every finished run; rerun with --resume)\n";
+              << " keeps every finished run; free space and continue with --resume)\n";
     return 4;
   }
   const std::size_t ran = done_count - already;
@@ -449,12 +725,14 @@ int RunSweep(const RunPlan& plan, const SweepOptions& o, SweepOutcome* outcome) 
     outcome->complete = done_count == total;
     outcome->failed = tally.failed;
   }
-  if (g_interrupted) {
+  const auto interrupted = [&](const std::string& where) {
+    const int sig = g_interrupted;
     report();
-    std::cerr << "sweep: interrupted; " << done_count << " of " << total << " runs are in " << out
-              << "; continue with --resume\n";
-    return 130;
-  }
+    std::cerr << "sweep: interrupted by " << SignalName(sig) << where << "; " << done_count << " of " << total
+              << " runs are in " << out << "; continue with --resume\n";
+    return SignalExitCode(sig);
+  };
+  if (g_interrupted) return interrupted("");
   if (aborted) {
     report();
     std::cerr << "error: on_failure = \"abort\": " << abort_msg << "\n";
@@ -463,7 +741,11 @@ int RunSweep(const RunPlan& plan, const SweepOptions& o, SweepOutcome* outcome) 
   if (done_count == total) {
     if (o.shards > 1) {  // a shard: histories and statistics come with the merge
       fs::remove(journal);
-      if (!o.quiet) std::cerr << "sweep: shard " << o.shard << "/" << o.shards << " complete; join the parts with `haulsim merge`\n";
+      if (!o.quiet)
+        std::cerr << "sweep: shard " << o.shard << "/" << o.shards << " complete; "
+                  << (o.merged_for_you ? "rank 0 merges the parts when every rank is done"
+                                       : "join the parts with `haulsim merge`")
+                  << "\n";
       report();
       return tally.failed ? 3 : 0;
     }
@@ -473,6 +755,7 @@ int RunSweep(const RunPlan& plan, const SweepOptions& o, SweepOutcome* outcome) 
       std::cerr << "error: writing kept histories to " << out << ": " << e.what() << "\n";
       return 4;
     }
+    if (g_interrupted) return interrupted(" while the kept histories were replayed (every run is done)");
     fs::remove(journal);  // everything is in the HDF5 file
     try {
       ComputeStatistics(out, "", false);
@@ -481,9 +764,64 @@ int RunSweep(const RunPlan& plan, const SweepOptions& o, SweepOutcome* outcome) 
       return 4;
     }
     if (!o.quiet) std::cerr << "sweep: statistics written; print them with `haulsim stats " << out << "`\n";
+    if (tally.failed == tally.runs && tally.runs > 0)
+      std::cerr << "sweep: every run failed (exit 3); the reasons are above and in /runs/message\n";
   }
   report();
   return tally.failed ? 3 : 0;
+}
+
+}  // namespace
+
+int RunSweep(const RunPlan& plan, const SweepOptions& o, SweepOutcome* outcome) {
+  const std::string& out = o.output;
+  if (o.resume && o.overwrite) {
+    std::cerr << "error: --resume and --overwrite exclude each other: --resume continues the sweep in " << out
+              << ", --overwrite replaces it with a new one\n";
+    return 2;
+  }
+  if (o.threads < 0 || o.threads > kMaxThreads) {
+    std::cerr << "error: --threads " << o.threads << ": allowed are 1 to " << kMaxThreads
+              << " worker threads, or 0 for all cores (" << omp_get_max_threads() << " here)\n";
+    return 2;
+  }
+  if (o.shards < 1 || o.shard < 1 || o.shard > o.shards) {
+    std::cerr << "error: shard " << o.shard << "/" << o.shards << ": expected k/N with 1 <= k <= N\n";
+    return 2;
+  }
+  std::error_code ec;
+  const fs::path out_dir = fs::absolute(out, ec).parent_path();
+  if (out.empty() || ec || !fs::is_directory(out_dir)) {
+    std::cerr << "error: " << out << ": output directory " << out_dir << " does not exist\n";
+    return 4;
+  }
+  if (fs::is_directory(out)) {
+    std::cerr << "error: -o " << out << " is a directory; give the sweep file to write, e.g. " << (fs::path(out) / "sweep.h5").string()
+              << "\n";
+    return 2;
+  }
+  InterruptGuard signals;  // from here on SIGINT and SIGTERM stop the sweep cleanly
+  SweepLock lock;
+  bool refused = false;
+  if (const std::string e = lock.Acquire(out + ".lock", out, &refused); !e.empty()) {
+    std::cerr << "error: " << e << "\n";
+    return refused ? 2 : 4;
+  }
+  try {
+    return RunSweepLocked(plan, o, outcome);
+  } catch (const fs::filesystem_error& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 4;
+  } catch (const io::Hdf5Error& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 4;
+  } catch (const io::InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "error: out of memory while running the sweep into " << out << "\n";
+    return 4;
+  }
 }
 
 }  // namespace haulsim::sweep

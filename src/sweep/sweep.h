@@ -58,6 +58,9 @@ RunPlan MakePlan(const io::StudySpec& study, const std::string* base_resolved = 
 // For --from-sweep: rebuilds a plan from the study text and base scenario stored in
 // a sweep file.
 RunPlan PlanFromSweepFile(const std::string& sweep_path);
+// Throws io::InputError unless `path` is a sweep file (an HDF5 file with /design/values
+// and /runs/status), saying what it is instead (a trip file, a TOML file, ...).
+void CheckSweepFile(const std::string& path);
 
 // Builds run k's model: a copy of its nominal model with the run's values set through
 // the parameter table (no text, no files). Throws io::InputError if the values make
@@ -82,6 +85,7 @@ struct SweepOptions {
   bool quiet = false;
   int shard = 1, shards = 1;  // run only the runs i with i % shards == shard - 1
   bool report_failures = true;  // print the failed runs by reason at the end
+  bool merged_for_you = false;  // an MPI rank's shard: rank 0 merges the parts itself
 };
 // What a sweep invocation left in its file.
 struct SweepOutcome {
@@ -89,8 +93,10 @@ struct SweepOutcome {
   std::size_t failed = 0;
 };
 // Runs (or resumes) the sweep; returns the process exit code: 0 every run done; 2 bad
-// input or refused file; 3 finished with failed runs (file and statistics complete),
-// or stopped by on_failure = "abort"; 4 output error; 130 interrupted.
+// input or refused file (also another sweep writing it: OUT.h5.lock is held for the
+// whole sweep); 3 finished with failed runs, one or all (file and statistics
+// complete), or stopped by on_failure = "abort"; 4 output error (also a journal
+// record that could not be written); 130 interrupted by SIGINT, 143 by SIGTERM.
 int RunSweep(const RunPlan& plan, const SweepOptions& options, SweepOutcome* outcome = nullptr);
 
 // Joins shard files of one study into one sweep file (statistics recomputed, kept
