@@ -58,3 +58,5 @@ endif()
 # faults and bad input of the command line (issue 14): exit codes, messages, nothing
 # half-written; the full-disk and read-only cases mount small tmpfs file systems or skip
 add_test(NAME cli_faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/faults_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_sweep_faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep_faults_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_sweep_faults PROPERTIES TIMEOUT 900)
