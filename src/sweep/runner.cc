@@ -563,18 +563,8 @@ int RunSweepLocked(const RunPlan& plan, const SweepOptions& o, SweepOutcome* out
     WriteSkeleton(plan, out, shard_text);
   }
 
-  // the journal: fold earlier records into the file, then append new ones
-  if (!journal_ok) {
-    if (const std::string e = WriteJournal(journal, plan.hash, {}); !e.empty()) {
-      std::cerr << "error: " << e << "\n";
-      return 4;
-    }
-  }
-  std::FILE* jf = std::fopen(journal.c_str(), "a");
-  if (!jf) {
-    std::cerr << "error: cannot open " << journal << " for writing: " << std::strerror(errno) << "\n";
-    return 4;
-  }
+  // fold earlier records into the file, then append new ones to the journal (created
+  // only once the file opened for writing, so a refused open leaves no journal behind)
   try {
     io::H5File f(out, io::H5File::Mode::kReadWrite);
     for (const RunResult& r : journaled) {
@@ -585,8 +575,23 @@ int RunSweepLocked(const RunPlan& plan, const SweepOptions& o, SweepOutcome* out
     }
     f.Flush();
   } catch (const io::Hdf5Error& e) {
+    if (IsHdf5LockError(e.what())) {
+      std::cerr << "error: " << out << " is open in another program, so HDF5 refuses to open it for writing ("
+                << e.what() << "); close it (an h5py reader, plot_sweep.py, haulsim stats) and run again\n";
+      return 2;
+    }
     std::cerr << "error: " << e.what() << "\n";
-    std::fclose(jf);
+    return 4;
+  }
+  if (!journal_ok) {
+    if (const std::string e = WriteJournal(journal, plan.hash, {}); !e.empty()) {
+      std::cerr << "error: " << e << "\n";
+      return 4;
+    }
+  }
+  std::FILE* jf = std::fopen(journal.c_str(), "a");
+  if (!jf) {
+    std::cerr << "error: cannot open " << journal << " for writing: " << std::strerror(errno) << "\n";
     return 4;
   }
 

@@ -405,6 +405,32 @@ FRAGS=("error:" "File too large")
 CHECKS=('[ ! -e out.h5.partial ] && [ ! -e out.h5.lock ]|a partial or lock file was left')
 expect sweep_file_size_limit 4 bash -c "ulimit -f 4; exec \"$HAULSIM\" sweep study.toml -o out.h5 -q"
 
+# --- signals during `run` ---------------------------------------------------------------
+
+# SIGTERM or SIGINT while the trip runs: exit 128 + signal, a message, no partial file,
+# and the existing trip file unchanged
+for sig in TERM INT; do
+  new_case
+  printf 'existing trip file\n' > out.h5
+  cp out.h5 before.h5
+  "$HAULSIM" run "$BASE" --set solver.max_time_s=3000 -o out.h5 > stdout.txt 2> stderr.txt &
+  pid=$!
+  end=$((SECONDS + 60))
+  while [ ! -e out.h5.partial ] && [ "$SECONDS" -lt "$end" ]; do sleep 0.05; done
+  sleep 0.5
+  kill -$sig $pid
+  wait $pid
+  rc=$?
+  reasons=()
+  want=$([ $sig = TERM ] && echo 143 || echo 130)
+  [ "$rc" -eq "$want" ] || reasons+=("exit status $rc, expected $want")
+  grep -q -F "interrupted by SIG$sig" stderr.txt || reasons+=("stderr lacks: interrupted by SIG$sig")
+  grep -q -F "no output written to out.h5" stderr.txt || reasons+=("stderr lacks: no output written to out.h5")
+  [ ! -e out.h5.partial ] || reasons+=("out.h5.partial was left behind")
+  cmp -s out.h5 before.h5 || reasons+=("the existing out.h5 was changed")
+  report run_interrupted_by_sig$sig "$rc" "haulsim run (SIG$sig)"
+done
+
 # --- full and read-only file systems (small tmpfs mounts) --------------------------------
 
 # mount_tmpfs DIR SIZE: true if a tmpfs of SIZE is mounted on DIR

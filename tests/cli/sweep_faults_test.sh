@@ -376,6 +376,44 @@ wait "$SWEEP_PID" 2> /dev/null
 resume_to_end study.toml
 report stale_lock_after_kill_9
 
+# --- an h5py reader holding the file (docs/study.md, "Crash safety and resume") ---------
+
+# hold_open FILE: an h5py reader that keeps FILE open (pid in READER)
+hold_open() {
+  $PY -c "import h5py, time, sys; f = h5py.File(sys.argv[1], 'r'); open('held', 'w').close(); time.sleep(120)" "$1" &
+  READER=$!
+  BG+=("$READER")
+  wait_for 30 "[ -e held ]" || reasons+=("the reader did not open $1")
+}
+
+# an interrupted sweep resumes with a reader open: the file is rebuilt beside it and
+# renamed into place (the reader keeps the old copy)
+new_case
+write_study study.toml
+interrupt_after 2 TERM
+hold_open out.h5
+resume_to_end study.toml
+kill "$READER" 2> /dev/null
+wait "$READER" 2> /dev/null
+report resume_with_a_reader_open_rebuilds
+
+# a finished sweep (no journal) is updated in place: HDF5's lock refuses it while a
+# reader holds the file; a clear message, exit 2, the file unchanged, nothing left
+new_case
+write_study study.toml
+"$HAULSIM" sweep study.toml -o out.h5 -q --threads 1 > /dev/null 2>&1
+cp out.h5 file.before
+hold_open out.h5
+"$HAULSIM" sweep study.toml -o out.h5 --resume -q > resume.out 2> resume.err
+rc=$?
+kill "$READER" 2> /dev/null
+wait "$READER" 2> /dev/null
+[ "$rc" -eq 2 ] || reasons+=("exit status $rc, expected 2")
+has resume.err "out.h5 is open in another program" "close it"
+cmp -s file.before out.h5 || reasons+=("the file was changed")
+[ ! -e out.h5.journal ] && [ ! -e out.h5.lock ] || reasons+=("a journal or lock file was left")
+report resume_of_a_finished_sweep_with_a_reader_open
+
 # --- the journal on a full disk ----------------------------------------------------------
 
 new_case
