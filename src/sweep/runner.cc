@@ -842,6 +842,11 @@ int MergeSweeps(const std::string& output, const std::vector<std::string>& parts
     std::cerr << "error: merge: " << output << " exists; remove it first (nothing is overwritten)\n";
     return 2;
   }
+  if (!fs::is_directory(fs::absolute(output).parent_path())) {
+    std::cerr << "error: merge: " << output << ": output directory " << fs::absolute(output).parent_path()
+              << " does not exist\n";
+    return 4;
+  }
   RunPlan plan;
   std::string hash;
   try {
@@ -900,16 +905,20 @@ int MergeSweeps(const std::string& output, const std::vector<std::string>& parts
     }
     out.Flush();
   } catch (const std::exception& e) {
-    fs::remove(tmp);
+    std::error_code ec;
+    fs::remove(tmp, ec);
     std::cerr << "error: merge: " << e.what() << "\n";
-    return 2;
+    // an error writing the merged file is an output error; anything else is about the parts
+    const bool writing = dynamic_cast<const io::Hdf5Error*>(&e) && std::string(e.what()).find(tmp) != std::string::npos;
+    return writing ? 4 : 2;
   }
   try {
     if (!allow_missing) WriteHistories(plan, tmp, quiet);
     ComputeStatistics(tmp, "", false);
     fs::rename(tmp, output);
   } catch (const std::exception& e) {
-    fs::remove(tmp);
+    std::error_code ec;
+    fs::remove(tmp, ec);
     std::cerr << "error: merge: " << e.what() << "\n";
     return 4;
   }

@@ -27,6 +27,12 @@ EOT
 mpirun --allow-run-as-root --oversubscribe -np 2 "$B" sweep s.toml -o mpi.h5 --threads 1 -q \
   || { echo "FAIL mpirun sweep"; exit 1; }
 ls mpi.h5.rank* > /dev/null 2>&1 && { echo "FAIL the rank part files were left behind"; exit 1; }
+# without -q: rank 0 merges the parts itself, so no rank tells the user to merge them
+mpirun --allow-run-as-root --oversubscribe -np 2 "$B" sweep s.toml -o mpi2.h5 --threads 1 2> merr.txt \
+  || { echo "FAIL mpirun sweep (not quiet)"; cat merr.txt; exit 1; }
+grep -q "join the parts with" merr.txt && { echo "FAIL a rank says to join the parts with haulsim merge"; cat merr.txt; exit 1; }
+grep -q "rank 0 merges the parts" merr.txt || { echo "FAIL no rank says that rank 0 merges the parts"; cat merr.txt; exit 1; }
+echo "PASS mpirun: no rank asks for a merge that rank 0 makes"
 /usr/bin/python3 - <<'PY'
 import sys, h5py, numpy as np
 a, b = h5py.File("one.h5", "r"), h5py.File("mpi.h5", "r")
