@@ -227,6 +227,13 @@ class SweepLock {
           while (!holder.empty() && (holder.back() == '\n' || holder.back() == '\r')) holder.pop_back();
         }
         close(fd);
+        if (e == ENOLCK || e == EOPNOTSUPP || e == ENOSYS || e == EINVAL) {
+          // a file system without flock (some network file systems): go on unlocked
+          std::cerr << "sweep: warning: cannot lock " << path << " (" << std::strerror(e)
+                    << "); a second sweep writing " << out << " would not be detected\n";
+          std::remove(path.c_str());
+          return "";
+        }
         if (e != EWOULDBLOCK) return "cannot lock " + path + ": " + std::strerror(e);
         *refused = true;
         return out + " is being written by another haulsim sweep (" + (holder.empty() ? "unknown process" : holder) +
