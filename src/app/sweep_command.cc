@@ -3,6 +3,8 @@
 #include <charconv>
 #include <cstdio>
 #include <iostream>
+#include <new>
+#include <stdexcept>
 
 #include "io/input_error.h"
 #include "io/hdf5_file.h"
@@ -52,6 +54,14 @@ int SweepCommand(const SweepArgs& a, sweep::SweepOutcome* outcome) {
     plan = sweep::MakePlan(io::LoadStudy(a.study, a.overrides));
   } catch (const io::InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "error: " << a.study << ": the design does not fit in memory; use fewer runs (samples, grid_levels "
+              << "or a parameter's levels)\n";
+    return 2;
+  } catch (const std::length_error&) {
+    std::cerr << "error: " << a.study << ": the design is too large to hold in memory; use fewer runs (samples, "
+              << "grid_levels or a parameter's levels)\n";
     return 2;
   }
   if (!a.shard.empty() && !a.mpi_rank && static_cast<std::size_t>(n) > plan.rows) {

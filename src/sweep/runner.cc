@@ -182,6 +182,10 @@ JournalScan ScanJournal(const std::string& path, const RunPlan& plan) {
         s.header = JournalScan::Header::kForeign;
       else
         s.header = JournalScan::Header::kDamaged;
+      RunResult r;  // a lost header: the first line may be a record
+      if (s.header == JournalScan::Header::kDamaged && complete &&
+          ParseJournalLine(line, plan.rows, plan.study.outputs.size(), r))
+        s.records.push_back(std::move(r));
       continue;
     }
     if (!complete) {

@@ -515,6 +515,26 @@ else
   skip run_read_only_file_system "cannot mount a tmpfs here"
 fi
 
+new_case
+study_head > study.toml
+echo "$SLACK" >> study.toml
+"$HAULSIM" sweep study.toml -o p1.h5 -q --shard 1/2 > /dev/null 2>&1
+"$HAULSIM" sweep study.toml -o p2.h5 -q --shard 2/2 > /dev/null 2>&1
+if mount_tmpfs "$CASE_DIR/mnt" 1m; then
+  mount -o remount,ro "$CASE_DIR/mnt"
+  FRAGS=("error: merge:" "mnt/m.h5" "Read-only file system")
+  CHECKS=('[ -z "$(ls -A mnt)" ]|the read-only directory changed' '[ -f p1.h5 ] && [ -f p2.h5 ]|a part was removed')
+  expect merge_read_only_file_system 4 "$HAULSIM" merge mnt/m.h5 p1.h5 p2.h5 -q
+else
+  skip merge_read_only_file_system "cannot mount a tmpfs here"
+fi
+
+new_case
+"$HAULSIM" run "$BASE" --set solver.max_time_s=2 -o trip.h5 -q > /dev/null 2>&1
+FRAGS=("error: merge: trip.h5: this is not a sweep file" "trip file")
+CHECKS=('[ ! -e m.h5 ] && [ ! -e m.h5.merging ]|a merged file was left')
+expect merge_of_a_trip_file 2 "$HAULSIM" merge m.h5 trip.h5 -q
+
 echo
 if [ "$failures" -ne 0 ]; then
   echo "$failures case(s) failed"
