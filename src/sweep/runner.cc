@@ -160,17 +160,11 @@ JournalScan ScanJournal(const std::string& path, const RunPlan& plan) {
   JournalScan s;
   std::ifstream in(path, std::ios::binary);
   if (!in) return s;
-  std::ostringstream os;
-  os << in.rdbuf();
-  const std::string text = os.str();
-  std::size_t a = 0;
   const std::string expected = JournalHeader(plan.hash);
   bool first = true;
-  while (a < text.size()) {
-    const std::size_t nl = text.find('\n', a);
-    const bool complete = nl != std::string::npos;
-    const std::string line = text.substr(a, complete ? nl - a : std::string::npos);
-    a = complete ? nl + 1 : text.size();
+  std::string line;
+  while (std::getline(in, line)) {
+    const bool complete = !in.eof();  // getline stopped at a newline, not at the end
     if (first) {
       first = false;
       s.first_line = line;
