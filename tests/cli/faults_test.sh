@@ -375,6 +375,13 @@ cp resolved.toml studies/emergency_stop/resolved.toml
 "$HAULSIM" sweep study.toml -o out.h5 -q > stdout.txt 2> stderr.txt
 rc=$?
 [ "$rc" -eq 0 ] || reasons+=("a sweep over the printed scenario exits $rc, expected 0")
+{
+  study_head "$CASE_DIR/$SC"
+  echo "$SLACK"
+} > study2.toml
+"$HAULSIM" sweep study2.toml -o out2.h5 -q > stdout.txt 2> stderr.txt
+rc=$?
+[ "$rc" -eq 0 ] || reasons+=("a sweep over the scenario with that title exits $rc, expected 0")
 report print_config_escapes_control_characters "$rc" "haulsim run --print-config; haulsim sweep"
 
 # a sweep in which every run fails exits 3 and says so
