@@ -480,7 +480,10 @@ if mount_tmpfs "$CASE_DIR/mnt" "$((size + 4096))"; then
   dd if=/dev/zero of=mnt/filler bs=4096 > /dev/null 2>&1
   FRAGS=("error:" "mnt/s.h5")
   CHECKS=('[ -e mnt/s.h5 ]|the sweep file was removed')
-  expect stats_full_disk 4 "$HAULSIM" stats mnt/s.h5
+  # where stats is read-only unless --write, it is the writing stats that meets the full disk
+  WRITE=()
+  "$HAULSIM" stats --help 2>&1 | grep -q -- '--write' && WRITE=(--write)
+  expect stats_full_disk 4 "$HAULSIM" stats mnt/s.h5 ${WRITE[@]+"${WRITE[@]}"}
 else
   skip stats_full_disk "cannot mount a tmpfs here"
 fi
