@@ -556,7 +556,8 @@ TEST(Stats, AFileThatIsNotASweepExitsTwoNamingIt) {
   ASSERT_TRUE(WIFEXITED(rc));
   EXPECT_EQ(WEXITSTATUS(rc), 2);
   const std::string msg = FileBytes(out);
-  EXPECT_NE(msg.find(path + ": not a sweep file: it has no /design/values"), std::string::npos) << msg;
+  // the file named, what it is not, and the dataset it lacks
+  EXPECT_NE(msg.find(path + ": this is not a sweep file: it has no /design/values"), std::string::npos) << msg;
   fs::remove(path);
   fs::remove(out);
 }
