@@ -23,6 +23,11 @@ function(haulsim_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                                            -Wno-sign-conversion)
   if(HAULSIM_SANITIZE)
+    # Eigen stops trusting glibc's 16-byte malloc alignment under ASan and pads its
+    # allocations by hand; Debian's Ceres (built without ASan) frees Eigen objects we
+    # allocate with plain free(), which ASan reports as a bad free. Keep the
+    # library's assumption, so both sides allocate alike.
+    target_compile_definitions(${target} PRIVATE EIGEN_MALLOC_ALREADY_ALIGNED=1)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
   endif()
