@@ -65,6 +65,7 @@ BrakingPlan PlanSpeeds(const TrainModel& m) {
   }
   BrakingPlan plan;
   plan.s0_m = r.start_m();
+  plan.inertia_kg = inertia;
   const std::size_t n = static_cast<std::size_t>(std::ceil(r.length_m() / plan.ds_m)) + 1;
   plan.v_mps.assign(n, 0.0);
   // backward from the route end: v_k = min(cap_k, sqrt(v_{k+1}^2 + 2 a_k ds)), the
@@ -98,7 +99,6 @@ double TargetSpeed(const TrainModel& m, const BrakingPlan& plan, double s_front)
 
 Controls AutoDrive(const TrainModel& m, const double* x, const double* v, double t, DriverState& d) {
   const AutoDriverParams& p = m.driving.driver;
-  const std::size_t n = m.n_vehicles();
   const double s_front = x[0] + 0.5 * m.length_m[0];
   const double speed = v[0];
   if (d.plan.v_mps.empty()) d.plan = PlanSpeeds(m);
@@ -120,11 +120,7 @@ Controls AutoDrive(const TrainModel& m, const double* x, const double* v, double
   if (aim > 0.0 && aim >= speed - p.apply_overspeed_mps) {
     const double s_aim = s_front + speed * p.anticipation_s;
     const double slope = (d.plan.At(s_aim + d.plan.ds_m) - d.plan.At(s_aim)) / d.plan.ds_m;
-    if (slope < 0.0) {
-      double inertia = 0.0;
-      for (std::size_t i = 0; i < n; ++i) inertia += m.inertia_kg[i];
-      need += inertia * speed * slope;
-    }
+    if (slope < 0.0) need += d.plan.inertia_kg * speed * slope;
   }
   for (std::size_t j = 0; j < m.locos.size(); ++j) {
     const double mass = m.mass_kg[m.loco_vehicle[j]];

@@ -43,6 +43,7 @@ struct TrainModel;
 struct BrakingPlan {
   double s0_m = 0.0, ds_m = 10.0;
   std::vector<double> v_mps;  // at s0 + k ds
+  double inertia_kg = 0.0;    // the train's inertia (the plan's feed-forward)
   double At(double s_m) const;  // linear between grid points
 };
 
