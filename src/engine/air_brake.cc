@@ -99,6 +99,7 @@ void ApplyBrakeCommand(const AirBrakeParams& p, const std::vector<double>& s_m, 
 
   // independent brake: no propagation, a first-order change towards the handle target
   if (cmd.independent != before.independent) {
+    st.idle = false;
     for (std::size_t i = 0; i < n; ++i) {
       BrakePhase& ph = st.independent[i];
       const double p_now = PhasePressure(c, ph, t);
@@ -123,6 +124,7 @@ void ApplyBrakeCommand(const AirBrakeParams& p, const std::vector<double>& s_m, 
   }
   st.last_wave_applied = kind == kService || kind == kEmergency;
   if (kind == kNone) return;
+  st.idle = false;
 
   const double gamma = p.sources.size() > 1 ? c.dp_gamma : 1.0;
   double v_air, target, b0;

@@ -140,6 +140,9 @@ struct AirBrakeState {
   double applied_reduction_Pa = 0.0;      // deepest reduction since the last release
   bool in_emergency = false;              // an emergency holds until a release
   bool last_wave_applied = false;         // the last command applied or graduated the brake
+  // No command has set a phase yet (automatic or independent): every cylinder is
+  // empty, and the force evaluation skips the brake.
+  bool idle = true;
 };
 
 // Pressure of a phase at time t (>= t0), Eq. (6) and its emergency and release forms.

@@ -5,6 +5,8 @@
 #include <limits>
 #include <sstream>
 
+#include "engine/units.h"
+
 namespace haulsim {
 
 Route::Route() : d_(std::make_shared<const Data>()) {}
@@ -18,7 +20,12 @@ Route::Route(std::vector<RoutePoint> points) {
     d->grade[i] = ds > 0.0 ? (d->points[i + 1].elevation_m - d->points[i].elevation_m) / ds : 0.0;
   }
   d->track.resize(d->points.size());
-  for (std::size_t i = 0; i < d->points.size(); ++i) d->track[i] = Track{d->grade[i], d->points[i].curve_radius_m};
+  for (std::size_t i = 0; i < d->points.size(); ++i) {
+    const double R = d->points[i].curve_radius_m;
+    // the ratio of CurvingResistance, w_r = 600 / R N/kN, divided once here instead of
+    // at every force evaluation (the same operations: bit-identical forces)
+    d->track[i] = Track{d->grade[i], R, R > 0.0 ? units::NPerKnToRatio(600.0 / R) : 0.0};
+  }
   d_ = std::move(d);
 }
 

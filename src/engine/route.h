@@ -53,10 +53,24 @@ class Route {
   struct Track {
     double grade = 0.0;
     double curve_radius_m = 0.0;
+    double curving_ratio = 0.0;  // w_r / 1000 = (600 / R) / 1000 (0 on tangent track), as in CurvingResistance
   };
   Track TrackAt(double s_m, std::size_t& hint) const {
     const std::size_t seg = Segment(s_m, hint);
     return s_m < start_m() || s_m >= end_m() ? Track{} : d_->track[seg];
+  }
+  // The tables behind TrackAt, for a loop over many vehicles that hoists them (the
+  // compiler cannot: the loop's stores might alias them). At s, with the segment of
+  // Segment(s, hint): off the route (s < positions[0] or s >= positions[n - 1]) the
+  // track is level and tangent, else track[segment].
+  struct TrackTable {
+    const RoutePoint* points;
+    const Track* track;
+    std::size_t n;
+    double start_m, end_m;
+  };
+  TrackTable Tables() const {
+    return {d_->points.data(), d_->track.data(), d_->points.size(), start_m(), end_m()};
   }
   // Segment queries (for use with Segment(s, hint)); beyond the route ends the
   // track is level and tangent.

@@ -33,7 +33,7 @@ Workspace::Workspace(const TrainModel& m) { Resize(m); }
 
 void Workspace::Resize(const TrainModel& m) {
   const std::size_t n = m.n_vehicles(), c = m.n_connections();
-  for (auto* a : {&force_N, &accel_mps2, &drive_N, &hold_N, &brake_pressure_Pa, &x1, &v1, &k1x, &k1v, &k2x, &k2v, &k3x, &k3v,
+  for (auto* a : {&force_N, &accel_mps2, &drive_N, &hold_N, &brake_pressure_Pa, &curving_ratio, &x1, &v1, &k1x, &k1v, &k2x, &k2v, &k3x, &k3v,
                   &force_start_N, &tri_a, &tri_b, &tri_r, &tri_cp})
     a->assign(n, 0.0);
   for (auto* a : {&delta_m, &delta_rate_mps, &coupler_N, &K_N_per_m, &C_Ns_per_m}) a->assign(c, 0.0);
@@ -94,7 +94,6 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
     if (pw > 0.0) p.gear_loading += pw;
   }
   const VehicleConstants* vc = m.vehicle_constants.data();
-  const int* loco_index = m.loco_index.data();
   const CylinderState* cylinders = s.brake.cylinders.data();
   const BrakePhase* independent = s.brake.independent.data();
   const BrakeRigging* rigging = m.rigging.data();
@@ -104,41 +103,58 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
   double* brake_pressure = ws.brake_pressure_Pa.data();
   double* force = ws.force_N.data();
   double* accel = ws.accel_mps2.data();
+  double* curving = ws.curving_ratio.data();
+  // The vehicles in three passes, each free of the branches of the others (the sums
+  // keep their order, so the forces are the same to the bit):
+  // 1. couplers and gravity, with the grade and curving ratio of the vehicle's track;
+  // 2. the locomotives: traction and dynamic brake. The reverser is set for forward
+  //    travel (+x), so traction pushes forwards even on a train rolling back; DB
+  //    opposes motion. Locomotives also take the larger of the automatic and the
+  //    independent brake;
+  // 3. air brake (Eqs. (2)-(6), unless no command ever set a phase), resistances and
+  //    the stick/slip hold.
+  const Route::TrackTable route = m.route.Tables();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double xi = x[i];
+    std::size_t seg = route_hint[i];
+    if (!(seg + 1 < route.n && xi >= route.points[seg].position_m && xi < route.points[seg + 1].position_m))
+      seg = m.route.Segment(xi, route_hint[i]);
+    const bool on_route = !(xi < route.start_m || xi >= route.end_m);
+    const double grade = on_route ? route.track[seg].grade : 0.0;
+    curving[i] = on_route ? route.track[seg].curving_ratio : 0.0;
+    double drive = (i > 0 ? coupler[i - 1] : 0.0) - (i < nc ? coupler[i] : 0.0);
+    drive_N[i] = drive + GravityForce(vc[i].resistance, grade);
+    brake_pressure[i] = 0.0;
+  }
+  const bool braking = air && !s.brake.idle;
+  for (std::size_t l = 0; l < m.loco_vehicle.size(); ++l) {
+    const std::size_t i = static_cast<std::size_t>(m.loco_vehicle[l]);
+    const double vi = v[i];
+    const double mass = vc[i].resistance.mass_kg;
+    const LocomotiveParams& lp = m.locos[l];
+    const double Ft = TractiveForce(lp, mass, c.traction, vi);
+    const double Fdb = DynamicBrakeForce(lp, mass, c.dynamic_brake, vi);
+    const double dir = vi >= 0.0 ? 1.0 : -1.0;
+    drive_N[i] += Ft - Fdb * dir;
+    p.traction += Ft * vi;  // < 0 while rolling back against it
+    p.dynamic_brake += Fdb * std::abs(vi);
+    if (braking) brake_pressure[i] = PhasePressure(m.air_brake.curves, independent[i], t);
+  }
   for (std::size_t i = 0; i < n; ++i) {
     const VehicleConstants& k = vc[i];
     const double vi = v[i];
     const double speed = std::abs(vi);
-    // couplers and gravity
-    double drive = (i > 0 ? coupler[i - 1] : 0.0) - (i < nc ? coupler[i] : 0.0);
-    const Route::Track track = m.route.TrackAt(x[i], route_hint[i]);
-    drive += GravityForce(k.resistance, track.grade);
-    // traction and dynamic brake: the reverser is set for forward travel (+x), so
-    // traction pushes forwards even on a train rolling back; DB opposes motion
-    const int l = loco_index[i];
-    if (l >= 0) {
-      const double mass = k.resistance.mass_kg;
-      const LocomotiveParams& lp = m.locos[l];
-      const double Ft = TractiveForce(lp, mass, c.traction, vi);
-      const double Fdb = DynamicBrakeForce(lp, mass, c.dynamic_brake, vi);
-      const double dir = vi >= 0.0 ? 1.0 : -1.0;
-      drive += Ft - Fdb * dir;
-      p.traction += Ft * vi;  // < 0 while rolling back against it
-      p.dynamic_brake += Fdb * speed;
+    const double drive = drive_N[i];
+    double Fab = 0.0;
+    if (braking) {
+      const double p_cyl = std::max(CylinderPressure(m.air_brake.curves, cylinders[i], t), brake_pressure[i]);
+      brake_pressure[i] = p_cyl;
+      Fab = p_cyl > 0.0 ? BrakeForce(rigging[i], p_cyl, vi) : 0.0;
     }
-    // air brake: cylinder pressure from the fitted model, Eqs. (2)-(6); locomotives
-    // take the larger of the automatic and the independent brake
-    double p_cyl = 0.0;
-    if (air) {
-      p_cyl = CylinderPressure(m.air_brake.curves, cylinders[i], t);
-      if (l >= 0) p_cyl = std::max(p_cyl, PhasePressure(m.air_brake.curves, independent[i], t));
-    }
-    brake_pressure[i] = p_cyl;
-    const double Fab = p_cyl > 0.0 ? BrakeForce(rigging[i], p_cyl, vi) : 0.0;
     // resistances and brakes oppose motion; at rest they hold up to the starting
     // resistance plus the brake force
     const double Rp = PropulsionResistance(k.resistance, vi);
-    const double Rc = CurvingResistance(k.resistance, track.curve_radius_m);
-    drive_N[i] = drive;
+    const double Rc = curving[i] * k.resistance.mass_kg * units::kGravity_mps2;  // CurvingResistance
     hold_N[i] = k.hold_N + Rc + Fab;
     double F;
     if (stuck[i]) {
