@@ -117,12 +117,23 @@ void SolveChain(const TrainModel& m, Workspace& ws, double* kv) {
 }
 
 // rhs_i = F_i - 2 M_i k1v_i (stage 2) + g h (K rx)_i
-void ChainRhs(const TrainModel& m, Workspace& ws, const double* rx, const double* k1v, double gh) {
+// (The arrays are distinct workspace and model vectors: the restrict-qualified
+// pointers here and in StepRos2 tell the compiler so, and the element-wise loops
+// vectorise; the operations, and so the results, are those of the plain loops.)
+void ChainRhs(const TrainModel& m, Workspace& ws, const double* __restrict rx, const double* __restrict k1v,
+              double gh) {
   const std::size_t n = m.n_vehicles();
-  double* r = ws.tri_r.data();
-  for (std::size_t i = 0; i < n; ++i) r[i] = ws.force_N[i] - (k1v ? 2.0 * m.inertia_kg[i] * k1v[i] : 0.0);
+  double* __restrict r = ws.tri_r.data();
+  const double* __restrict F = ws.force_N.data();
+  const double* __restrict M = m.inertia_kg.data();
+  const double* __restrict K = ws.K_N_per_m.data();
+  if (k1v) {
+    for (std::size_t i = 0; i < n; ++i) r[i] = F[i] - 2.0 * M[i] * k1v[i];
+  } else {
+    for (std::size_t i = 0; i < n; ++i) r[i] = F[i] - 0.0;  // as F - (stage 2 term 0)
+  }
   for (std::size_t j = 0; j + 1 < n; ++j) {
-    const double f = gh * ws.K_N_per_m[j] * (rx[j] - rx[j + 1]);
+    const double f = gh * K[j] * (rx[j] - rx[j + 1]);
     r[j] -= f;
     r[j + 1] += f;
   }
@@ -138,17 +149,27 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   FactorChain(m, s, ws, gh);
   ChainRhs(m, ws, s.v.data(), nullptr, gh);
   SolveChain(m, ws, ws.k1v.data());
-  for (std::size_t i = 0; i < n; ++i) {
-    ws.k1x[i] = s.v[i] + gh * ws.k1v[i];
-    ws.x1[i] = s.x[i] + h * ws.k1x[i];
-    ws.v1[i] = s.v[i] + h * ws.k1v[i];
+  double* __restrict k1x = ws.k1x.data();
+  double* __restrict k1v = ws.k1v.data();
+  double* __restrict k2x = ws.k2x.data();
+  double* __restrict k2v = ws.k2v.data();
+  double* __restrict x1 = ws.x1.data();
+  double* __restrict v1 = ws.v1.data();
+  {
+    const double* __restrict x = s.x.data();
+    const double* __restrict v = s.v.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      k1x[i] = v[i] + gh * k1v[i];
+      x1[i] = x[i] + h * k1x[i];
+      v1[i] = v[i] + h * k1v[i];
+    }
   }
   // stage 2: W k2 = f(y_n + h k1) - 2 k1 (J kept from stage 1)
-  EvaluateForces(m, s, ws.x1.data(), ws.v1.data(), s.t_s + h, ws, false);
+  EvaluateForces(m, s, x1, v1, s.t_s + h, ws, false);
   const PowerTerms p2 = ws.power;
-  for (std::size_t i = 0; i < n; ++i) ws.k2x[i] = ws.v1[i] - 2.0 * ws.k1x[i];  // rx of stage 2
-  ChainRhs(m, ws, ws.k2x.data(), ws.k1v.data(), gh);
-  SolveChain(m, ws, ws.k2v.data());
+  for (std::size_t i = 0; i < n; ++i) k2x[i] = v1[i] - 2.0 * k1x[i];  // rx of stage 2
+  ChainRhs(m, ws, k2x, k1v, gh);
+  SolveChain(m, ws, k2v);
   // Local error estimate against the embedded first-order solution y_n + h k1:
   // e = h (k1 + k2) / 2. It is held within tolerance on every velocity, on every
   // connection's rate d(delta)/dt (absolutely: tolerance_mps) and, in the units
@@ -160,37 +181,48 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   // the engagement ahead, so slack run-in is resolved.
   const SolverOptions& o = m.solver;
   const double tol_v = o.tolerance_mps, inv_tol_f = 1.0 / o.force_tolerance_N;
-  double err = 0.0, ex_prev = 0.0, ev_prev = 0.0, x_prev_start = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    ws.k2x[i] += gh * ws.k2v[i];
-    const double ev = 0.5 * h * (ws.k1v[i] + ws.k2v[i]);
-    const double ex = 0.5 * h * (ws.k1x[i] + ws.k2x[i]);
-    err = std::max(err, std::abs(ev) / (tol_v + o.relative_tolerance * std::abs(s.v[i])));
-    const double x_start = s.x[i];
-    s.x[i] += h * (1.5 * ws.k1x[i] + 0.5 * ws.k2x[i]);
-    s.v[i] += h * (1.5 * ws.k1v[i] + 0.5 * ws.k2v[i]);
-    if (i > 0) {
-      const std::size_t j = i - 1;
-      const ConnectionConstants& gear = m.connection_constants[j];
-      const double d0 = x_prev_start - x_start - m.spacing_m[j];
-      const double d1 = s.x[j] - s.x[i] - m.spacing_m[j];
-      double K = ws.K_N_per_m[j];
-      const int r0 = GearRegion(gear, d0), r1 = GearRegion(gear, d1);
-      if (r1 == 0) {
-        // inside the slack the gap decides the run-in to come: weighted with the
-        // stiffness of the engagement it leads to
-        if (r0 == 0) K = (d1 >= 0.0 ? gear.draft : gear.buff).engagement_bound_N_per_m;
-      } else if (r0 != r1) {
-        K = std::max(K, StiffnessBound(m.connections[j], d1));
-      }
-      const double dev = std::abs(ev - ev_prev);
-      const double ef = K * std::abs(ex - ex_prev) + ws.C_Ns_per_m[j] * dev;
-      // the connection's rate, absolutely: it sets the slack gaps and impact speeds
-      err = std::max(err, std::max(ef * inv_tol_f, dev / tol_v));
+  // the vehicles: errors e = (ex, ev), the new state, and each velocity's error;
+  // x1 (stage 2's positions, done with) keeps the positions at the step's start
+  double* __restrict ex = ws.k3x.data();
+  double* __restrict ev = ws.k3v.data();
+  double* __restrict x_start = x1;
+  double* __restrict ratio = v1;  // and v1 each velocity's error over its tolerance
+  {
+    double* __restrict x = s.x.data();
+    double* __restrict v = s.v.data();
+    const double rel = o.relative_tolerance;
+    for (std::size_t i = 0; i < n; ++i) {
+      k2x[i] += gh * k2v[i];
+      ev[i] = 0.5 * h * (k1v[i] + k2v[i]);
+      ex[i] = 0.5 * h * (k1x[i] + k2x[i]);
+      ratio[i] = std::abs(ev[i]) / (tol_v + rel * std::abs(v[i]));
+      x_start[i] = x[i];
+      x[i] += h * (1.5 * k1x[i] + 0.5 * k2x[i]);
+      v[i] += h * (1.5 * k1v[i] + 0.5 * k2v[i]);
     }
-    ex_prev = ex;
-    ev_prev = ev;
-    x_prev_start = x_start;
+  }
+  double err = 0.0;
+  for (std::size_t i = 0; i < n; ++i) err = std::max(err, ratio[i]);
+  // the connections
+  const double* x = s.x.data();
+  for (std::size_t j = 0; j + 1 < n; ++j) {
+    const std::size_t i = j + 1;
+    const ConnectionConstants& gear = m.connection_constants[j];
+    const double d0 = x_start[j] - x_start[i] - m.spacing_m[j];
+    const double d1 = x[j] - x[i] - m.spacing_m[j];
+    double K = ws.K_N_per_m[j];
+    const int r0 = GearRegion(gear, d0), r1 = GearRegion(gear, d1);
+    if (r1 == 0) {
+      // inside the slack the gap decides the run-in to come: weighted with the
+      // stiffness of the engagement it leads to
+      if (r0 == 0) K = (d1 >= 0.0 ? gear.draft : gear.buff).engagement_bound_N_per_m;
+    } else if (r0 != r1) {
+      K = std::max(K, StiffnessBound(m.connections[j], d1));
+    }
+    const double dev = std::abs(ev[i] - ev[j]);
+    const double ef = K * std::abs(ex[i] - ex[j]) + ws.C_Ns_per_m[j] * dev;
+    // the connection's rate, absolutely: it sets the slack gaps and impact speeds
+    err = std::max(err, std::max(ef * inv_tol_f, dev / tol_v));
   }
   // work integrals: the same combination reduces to the trapezoid over the stages
   Accumulate(s.work, p1, 0.5 * h);
