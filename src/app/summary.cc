@@ -1,6 +1,7 @@
 #include "app/summary.h"
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <string>
 
@@ -83,6 +84,18 @@ void PrintTripSummary(std::ostream& os, const TrainModel& m, const TripResult& r
                 SchemeName(m.solver.scheme), m.solver.step_s, static_cast<long long>(s.steps), wall_s,
                 wall_s > 0.0 ? vsteps / wall_s : 0.0);
   os << line;
+  if (s.steps > 0 && s.steps_bounded_by_event + s.steps_bounded_by_max_step + s.steps_bounded_by_velocity +
+                             s.steps_bounded_by_force + s.steps_bounded_by_rate > 0) {
+    const double all = static_cast<double>(s.steps);
+    auto pc = [&](std::int64_t k) { return 100.0 * static_cast<double>(k) / all; };
+    std::snprintf(line, sizeof line,
+                  "  steps bounded by: connection force %.1f %%, connection rate %.1f %%, velocity %.1f %%, "
+                  "events %.1f %%, max_step_s %.1f %%; %lld rejected (%.1f %% of the steps)\n",
+                  pc(s.steps_bounded_by_force), pc(s.steps_bounded_by_rate), pc(s.steps_bounded_by_velocity),
+                  pc(s.steps_bounded_by_event), pc(s.steps_bounded_by_max_step),
+                  static_cast<long long>(s.rejected_steps), pc(s.rejected_steps));
+    os << line;
+  }
 }
 
 }  // namespace haulsim::app

@@ -201,8 +201,8 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
       v[i] += h * (1.5 * k1v[i] + 0.5 * k2v[i]);
     }
   }
-  double err = 0.0;
-  for (std::size_t i = 0; i < n; ++i) err = std::max(err, ratio[i]);
+  double err_v = 0.0, err_f = 0.0, err_r = 0.0;
+  for (std::size_t i = 0; i < n; ++i) err_v = std::max(err_v, ratio[i]);
   // the connections
   const double* x = s.x.data();
   for (std::size_t j = 0; j + 1 < n; ++j) {
@@ -222,8 +222,11 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
     const double dev = std::abs(ev[i] - ev[j]);
     const double ef = K * std::abs(ex[i] - ex[j]) + ws.C_Ns_per_m[j] * dev;
     // the connection's rate, absolutely: it sets the slack gaps and impact speeds
-    err = std::max(err, std::max(ef * inv_tol_f, dev / tol_v));
+    err_f = std::max(err_f, ef * inv_tol_f);
+    err_r = std::max(err_r, dev / tol_v);
   }
+  ws.step_errors = {err_v, err_f, err_r};
+  const double err = std::max(err_v, std::max(err_f, err_r));
   // work integrals: the same combination reduces to the trapezoid over the stages
   Accumulate(s.work, p1, 0.5 * h);
   Accumulate(s.work, p2, 0.5 * h);

@@ -264,6 +264,7 @@ class TripLoop {
   void ReportProgress();
   double NextEvent(double t) const;
   void Advance();
+  void CountBound(bool landed, double h);
   void Finish();
 
   const TrainModel& m_;
@@ -709,6 +710,7 @@ void TripLoop::Advance() {
     }
     const double err = Step(m_, s_, ws_, h);
     if (adaptive_ && err > 1.0 && h > so_.min_step_s) {
+      ++r_.summary.rejected_steps;
       // reject: restore and retry with a shorter step (order-2 controller)
       h_try_ = std::max(so_.min_step_s, h * std::max(0.2, 0.9 / std::sqrt(err)));
       prev_.Restore(s_);
@@ -724,12 +726,30 @@ void TripLoop::Advance() {
     if (adaptive_) {
       const double grow = err > 0.0 ? std::min(2.0, 0.9 / std::sqrt(err)) : 2.0;
       if (!lands || grow < 1.0) h_try_ = std::max(so_.min_step_s, h * grow);
+      CountBound(lands, h);
     }
     last_h_ = h;
     last_t_ = lands ? t_next : s_.t_s + h;
     s_.t_s = last_t_;
     ++s_.step;
     break;
+  }
+}
+
+// Part of step control: what bounded the accepted step of length h (TripSummary).
+void TripLoop::CountBound(bool landed, double h) {
+  TripSummary& sum = r_.summary;
+  const Workspace::StepErrors& e = ws_.step_errors;
+  if (landed) {
+    ++sum.steps_bounded_by_event;
+  } else if (h >= h_max_) {
+    ++sum.steps_bounded_by_max_step;
+  } else if (e.velocity >= e.force && e.velocity >= e.rate) {
+    ++sum.steps_bounded_by_velocity;
+  } else if (e.force >= e.rate) {
+    ++sum.steps_bounded_by_force;
+  } else {
+    ++sum.steps_bounded_by_rate;
   }
 }
 

@@ -53,6 +53,11 @@ struct Workspace {
   // force evaluation outputs (connections)
   std::vector<double> delta_m, delta_rate_mps, coupler_N, K_N_per_m, C_Ns_per_m;
   PowerTerms power;
+  // rosenbrock2: the local error of the step just tried, each criterion's largest
+  // ratio to its tolerance (the step is accepted when all three are <= 1)
+  struct StepErrors {
+    double velocity = 0.0, force = 0.0, rate = 0.0;
+  } step_errors;
   std::vector<std::size_t> route_hint;  // per vehicle: last route segment
   // integrator stages
   std::vector<double> x1, v1, k1x, k1v, k2x, k2v, k3x, k3v;
@@ -105,6 +110,16 @@ struct TripSummary {
   double max_speed_mps = 0.0;
   double max_overspeed_mps = 0.0;     // largest excess of any vehicle over its limit
   std::int64_t steps = 0;
+  // Adaptive rosenbrock2: the steps retried shorter, and every accepted step by what
+  // bounded it: landing on an event (a sample, a driver action, a schedule key, the
+  // end), max_step_s, or else the error criterion nearest its tolerance in that
+  // step. The five counts add up to `steps`; fixed-step runs leave them all 0.
+  std::int64_t rejected_steps = 0;
+  std::int64_t steps_bounded_by_event = 0;
+  std::int64_t steps_bounded_by_max_step = 0;
+  std::int64_t steps_bounded_by_velocity = 0;  // tolerance_mps + relative_tolerance |v|
+  std::int64_t steps_bounded_by_force = 0;     // force_tolerance_kN on a connection
+  std::int64_t steps_bounded_by_rate = 0;      // tolerance_mps on a connection's rate
   // air brake
   double first_brake_time_s = -1.0;      // first automatic-brake application (-1: none)
   double last_application_time_s = -1.0;     // the application (from release) before the end

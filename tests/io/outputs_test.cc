@@ -79,6 +79,12 @@ TEST(Outputs, EachEntryReadsItsOwnField) {
   s.air_applications = 106;
   s.applications_before_stop = 107;
   s.avoidable_applications = 108;
+  s.rejected_steps = 109;
+  s.steps_bounded_by_event = 110;
+  s.steps_bounded_by_max_step = 111;
+  s.steps_bounded_by_velocity = 112;
+  s.steps_bounded_by_force = 113;
+  s.steps_bounded_by_rate = 114;
   EnergyLedger& e = r.energy;
   for (double* d : {&e.traction, &e.dynamic_brake, &e.propulsion_resistance, &e.curving_resistance, &e.air_brake,
                     &e.gravitational, &e.kinetic, &e.draft_gear, &e.draft_gear_stored, &e.balance_residual})

@@ -136,3 +136,51 @@ TEST(Convergence, PeakForcesConvergeAsTheForceToleranceTightens) {
 
 }  // namespace
 }  // namespace haulsim
+
+namespace haulsim {
+namespace {
+
+std::int64_t BoundSum(const TripSummary& s) {
+  return s.steps_bounded_by_event + s.steps_bounded_by_max_step + s.steps_bounded_by_velocity +
+         s.steps_bounded_by_force + s.steps_bounded_by_rate;
+}
+
+// The solver statistics of TripSummary: every accepted step is put down to exactly
+// one bound, and the bounds answer to their tolerances.
+TEST(Convergence, EveryStepIsPutDownToTheBoundThatLimitedIt) {
+  TrainModel m = RunInModel(1000.0);
+  const TripResult r = RunTrip(m);
+  const TripSummary& s = r.summary;
+  EXPECT_EQ(BoundSum(s), s.steps);
+  EXPECT_GT(s.rejected_steps, 0);
+  // the run-in is resolved by the connection criteria, not the vehicles' velocities
+  EXPECT_GT(s.steps_bounded_by_force + s.steps_bounded_by_rate, s.steps / 2);
+  // at least one step per output sample lands on it
+  EXPECT_GE(s.steps_bounded_by_event, static_cast<std::int64_t>(m.solver.max_time_s / m.solver.output_interval_s));
+
+  // a force tolerance 1000 times looser leaves the connections' rates as the bound
+  TrainModel loose = RunInModel(1e6);
+  const TripSummary& sl = RunTrip(loose).summary;
+  EXPECT_EQ(BoundSum(sl), sl.steps);
+  EXPECT_LT(sl.steps_bounded_by_force, sl.steps / 20);
+  EXPECT_GT(sl.steps_bounded_by_rate, s.steps_bounded_by_rate / 2);
+
+  // and a rate tolerance as loose too: the steps grow until the forces bound them again
+  TrainModel both = RunInModel(1000.0);
+  both.solver.tolerance_mps = 1.0;
+  const TripSummary& sb = RunTrip(both).summary;
+  EXPECT_EQ(BoundSum(sb), sb.steps);
+  EXPECT_LT(sb.steps, s.steps);
+  EXPECT_LT(sb.steps_bounded_by_rate, sb.steps / 20);
+
+  // fixed steps: nothing to put down, nothing rejected
+  TrainModel fixed = RunInModel(1000.0);
+  fixed.solver.adaptive = false;
+  fixed.solver.step_s = 0.002;
+  const TripSummary& sf = RunTrip(fixed).summary;
+  EXPECT_EQ(BoundSum(sf), 0);
+  EXPECT_EQ(sf.rejected_steps, 0);
+}
+
+}  // namespace
+}  // namespace haulsim
