@@ -578,23 +578,24 @@ void TripLoop::SearchPeaks() {
   }
   // the step point: envelopes, then the trip's draft and buff maxima from the
   // largest and smallest force of this step (the same as Record per connection)
-  const double* force = ws_.coupler_N.data();
-  const double* defl = ws_.delta_m.data();
-  double* f_hi = env.max_force_N.data();
-  double* f_lo = env.min_force_N.data();
-  double* d_hi = env.max_deflection_m.data();
-  double* d_lo = env.min_deflection_m.data();
-  double* f_prev = prev_force_.data();
+  const double* __restrict force = ws_.coupler_N.data();
+  const double* __restrict defl = ws_.delta_m.data();
+  double* __restrict f_hi = env.max_force_N.data();
+  double* __restrict f_lo = env.min_force_N.data();
+  double* __restrict d_hi = env.max_deflection_m.data();
+  double* __restrict d_lo = env.min_deflection_m.data();
+  double* __restrict f_prev = prev_force_.data();
+  for (std::size_t i = 0; i < nc_; ++i) {  // element-wise: vectorised
+    f_hi[i] = std::max(f_hi[i], force[i]);
+    f_lo[i] = std::min(f_lo[i], force[i]);
+    d_hi[i] = std::max(d_hi[i], defl[i]);
+    d_lo[i] = std::min(d_lo[i], defl[i]);
+    f_prev[i] = force[i];
+  }
   double hi = -INFINITY, lo = INFINITY;
   for (std::size_t i = 0; i < nc_; ++i) {
-    const double F = force[i], d = defl[i];
-    f_hi[i] = std::max(f_hi[i], F);
-    f_lo[i] = std::min(f_lo[i], F);
-    d_hi[i] = std::max(d_hi[i], d);
-    d_lo[i] = std::min(d_lo[i], d);
-    hi = std::max(hi, F);
-    lo = std::min(lo, F);
-    f_prev[i] = F;
+    hi = std::max(hi, force[i]);
+    lo = std::min(lo, force[i]);
   }
   // the first connection holding a new trip maximum (as Record in order would find)
   for (const double extreme : {hi, lo}) {
@@ -602,17 +603,31 @@ void TripLoop::SearchPeaks() {
     const std::size_t i = static_cast<std::size_t>(std::find(force, force + nc_, extreme) - force);
     if (i < nc_) Record(i, force[i], defl[i], 0.5 * (s_.x[i] + s_.x[i + 1]), s_.t_s);
   }
+  // the vehicles: acceleration envelopes, then the trip's extremes. ws_ holds the
+  // forces at s_, so each vehicle's route segment is the hint of that evaluation.
+  const double* __restrict accel = ws_.accel_mps2.data();
+  const double* __restrict v = s_.v.data();
+  double* __restrict a_env = env.max_abs_acceleration_mps2.data();
+  for (std::size_t i = 0; i < n_; ++i) a_env[i] = std::max(a_env[i], std::abs(accel[i]));
+  double a_max = sum.max_abs_acceleration_mps2, v_max = sum.max_speed_mps, over = sum.max_overspeed_mps;
+  int a_vehicle = sum.max_acceleration_vehicle;
   for (std::size_t i = 0; i < n_; ++i) {
-    const double a = std::abs(ws_.accel_mps2[i]);
-    env.max_abs_acceleration_mps2[i] = std::max(env.max_abs_acceleration_mps2[i], a);
-    if (a > sum.max_abs_acceleration_mps2) {
-      sum.max_abs_acceleration_mps2 = a;
-      sum.max_acceleration_vehicle = static_cast<int>(i);
+    const double a = std::abs(accel[i]);
+    if (a > a_max) {
+      a_max = a;
+      a_vehicle = static_cast<int>(i);
     }
-    sum.max_speed_mps = std::max(sum.max_speed_mps, std::abs(s_.v[i]));
-    sum.max_cylinder_pressure_Pa = std::max(sum.max_cylinder_pressure_Pa, ws_.brake_pressure_Pa[i]);
-    const double limit = m_.route.SpeedLimitIn(m_.route.Segment(s_.x[i], ws_.route_hint[i]));
-    sum.max_overspeed_mps = std::max(sum.max_overspeed_mps, std::abs(s_.v[i]) - limit);
+    const double speed = std::abs(v[i]);
+    v_max = std::max(v_max, speed);
+    over = std::max(over, speed - m_.route.SpeedLimitIn(ws_.route_hint[i]));
+  }
+  sum.max_abs_acceleration_mps2 = a_max;
+  sum.max_acceleration_vehicle = a_vehicle;
+  sum.max_speed_mps = v_max;
+  sum.max_overspeed_mps = over;
+  if (!s_.brake.idle) {
+    const double* p = ws_.brake_pressure_Pa.data();
+    for (std::size_t i = 0; i < n_; ++i) sum.max_cylinder_pressure_Pa = std::max(sum.max_cylinder_pressure_Pa, p[i]);
   }
 }
 
