@@ -73,65 +73,113 @@ Errors Against(const TripResult& r, const TripResult& ref) {
   return e;
 }
 
+// The median of one error over the ensemble (the models of the ensemble differ
+// only in the wagons' mass, by parts in 10^7).
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
 TEST(Convergence, PeakForcesConvergeAsTheForceToleranceTightens) {
-  TrainModel ref_model = RunInModel(2.5);
-  ref_model.solver.tolerance_mps = 2.5e-7;
-  ref_model.solver.relative_tolerance = 1e-7;
-  const TripResult ref = RunTrip(ref_model);
-  ASSERT_EQ(ref.status, TripStatus::kTimeLimit) << ref.message;
-  // the case has real slack action: a draft peak at run-out, a buff peak at run-in
-  EXPECT_GT(ref.summary.max_draft_force_N, 300e3);
-  EXPECT_GT(ref.summary.max_buff_force_N, 100e3);
-  // how well the reference itself is converged: against one twice as tight
-  TrainModel tighter = RunInModel(1.25);
-  tighter.solver.tolerance_mps = 1.25e-7;
-  tighter.solver.relative_tolerance = 1e-7;
-  const Errors floor = Against(RunTrip(tighter), ref);
-  std::printf("reference against one twice as tight: peak draft %.4f %%, peak buff %.4f %%, envelopes: worst %.3f %%, rms %.3f %%\n",
-              100 * floor.draft, 100 * floor.buff, 100 * floor.envelope, 100 * floor.envelope_rms);
-  std::vector<Errors> errs;
-  // both tolerances tighten together: force_tolerance_kN and tolerance_mps (which
-  // bounds the connection rates, so the slack gaps) in the default ratio 1 kN : 1e-4 m/s
-  for (double tol_kN : {8.0, 4.0, 2.0, 1.0, 0.5, 0.25, 0.125, 0.0625}) {
-    TrainModel m = RunInModel(tol_kN * 1e3);
-    m.solver.tolerance_mps = 1e-4 * tol_kN;
-    const TripResult r = RunTrip(m);
-    ASSERT_EQ(r.status, TripStatus::kTimeLimit) << r.message;
-    errs.push_back(Against(r, ref));
-    std::printf("force tolerance %6.4f kN: %7lld steps, peak draft %.4f %%, peak buff %.4f %%, envelopes: worst %.3f %%, rms %.3f %%\n",
-                tol_kN, static_cast<long long>(errs.back().steps), 100 * errs.back().draft, 100 * errs.back().buff,
-                100 * errs.back().envelope, 100 * errs.back().envelope_rms);
+  // Single connections' envelopes are sensitive to the slack gaps at the run-in,
+  // and so to perturbations far below any tolerance: one model alone shows the
+  // conditioning of the case as much as the solver's error. So every figure is
+  // taken over an ensemble of seven models whose wagons are 1e-7 k heavier
+  // (k = 0..6, 10 g in 100 t at most), each against its own reference, and the
+  // assertions read its medians.
+  const std::vector<double> tolerances_kN = {8.0, 4.0, 2.0, 1.0, 0.5, 0.25, 0.125, 0.0625};
+  const int ensemble = 7;
+  std::vector<std::vector<Errors>> errs(tolerances_kN.size());  // [tolerance][model]
+  Errors floor;
+  for (int k = 0; k < ensemble; ++k) {
+    const double scale = 1.0 + 1e-7 * k;
+    auto model = [&](double tol_N) {
+      TrainModel m = RunInModel(tol_N);
+      for (std::size_t i = 1; i < m.vehicles.size(); ++i) m.vehicles[i].mass_kg *= scale;
+      DeriveArrays(m);
+      return m;
+    };
+    TrainModel ref_model = model(2.5);
+    ref_model.solver.tolerance_mps = 2.5e-7;
+    ref_model.solver.relative_tolerance = 1e-7;
+    const TripResult ref = RunTrip(ref_model);
+    ASSERT_EQ(ref.status, TripStatus::kTimeLimit) << ref.message;
+    // the case has real slack action: a draft peak at run-out, a buff peak at run-in
+    EXPECT_GT(ref.summary.max_draft_force_N, 300e3);
+    EXPECT_GT(ref.summary.max_buff_force_N, 100e3);
+    if (k == 0) {
+      // how well the reference itself is converged: against one twice as tight
+      TrainModel tighter = model(1.25);
+      tighter.solver.tolerance_mps = 1.25e-7;
+      tighter.solver.relative_tolerance = 1e-7;
+      floor = Against(RunTrip(tighter), ref);
+      std::printf("reference (0.0025 kN, 2.5e-7 m/s): %lld steps, peak draft %.2f kN, peak buff %.2f kN; against one "
+                  "twice as tight: peak draft %.4f %%, peak buff %.4f %%, envelopes: worst %.3f %%, rms %.3f %%\n",
+                  static_cast<long long>(ref.summary.steps), ref.summary.max_draft_force_N / 1e3,
+                  ref.summary.max_buff_force_N / 1e3, 100 * floor.draft, 100 * floor.buff, 100 * floor.envelope,
+                  100 * floor.envelope_rms);
+    }
+    // both tolerances tighten together: force_tolerance_kN and tolerance_mps (which
+    // bounds the connection rates, so the slack gaps) in the default ratio 1 kN : 1e-4 m/s
+    for (std::size_t t = 0; t < tolerances_kN.size(); ++t) {
+      TrainModel m = model(tolerances_kN[t] * 1e3);
+      m.solver.tolerance_mps = 1e-4 * tolerances_kN[t];
+      const TripResult r = RunTrip(m);
+      ASSERT_EQ(r.status, TripStatus::kTimeLimit) << r.message;
+      errs[t].push_back(Against(r, ref));
+    }
   }
-  std::printf("reference (0.0025 kN, 2.5e-7 m/s): %lld steps, peak draft %.2f kN, peak buff %.2f kN\n",
-              static_cast<long long>(ref.summary.steps), ref.summary.max_draft_force_N / 1e3,
-              ref.summary.max_buff_force_N / 1e3);
+  struct Medians {
+    double steps, draft, buff, worst, worst_max, rms;
+  };
+  std::vector<Medians> med;
+  std::printf("medians over %d models (largest of them in brackets):\n", ensemble);
+  for (std::size_t t = 0; t < tolerances_kN.size(); ++t) {
+    auto pick = [&](auto f) {
+      std::vector<double> v;
+      for (const Errors& e : errs[t]) v.push_back(f(e));
+      return v;
+    };
+    const std::vector<double> worst = pick([](const Errors& e) { return e.envelope; });
+    med.push_back({Median(pick([](const Errors& e) { return static_cast<double>(e.steps); })),
+                   Median(pick([](const Errors& e) { return e.draft; })),
+                   Median(pick([](const Errors& e) { return e.buff; })), Median(worst),
+                   *std::max_element(worst.begin(), worst.end()),
+                   Median(pick([](const Errors& e) { return e.envelope_rms; }))});
+    const Medians& q = med.back();
+    std::printf("force tolerance %6.4f kN: %7.0f steps, peak draft %.4f %%, peak buff %.4f %%, envelopes: worst %.3f %% "
+                "(%.3f %%), rms %.3f %%\n",
+                tolerances_kN[t], q.steps, 100 * q.draft, 100 * q.buff, 100 * q.worst, 100 * q.worst_max, 100 * q.rms);
+  }
+  // every model takes more steps at every tightening
+  for (std::size_t t = 1; t < tolerances_kN.size(); ++t)
+    for (int k = 0; k < ensemble; ++k)
+      EXPECT_GT(errs[t][k].steps, errs[t - 1][k].steps) << "tolerance index " << t << ", model " << k;
   // tolerances 8, 4, 2, 1, 0.5 kN: the integration error dominates, and every
   // halving brings the envelopes, taken over all connections, closer to converged
   const std::size_t n_falling = 5;
-  for (std::size_t k = 1; k < errs.size(); ++k) {
-    EXPECT_GT(errs[k].steps, errs[k - 1].steps) << "tolerance index " << k;
-    if (k < n_falling) {
-      EXPECT_LT(errs[k].envelope_rms, errs[k - 1].envelope_rms) << "tolerance index " << k;
-    }
-  }
+  for (std::size_t t = 1; t < n_falling; ++t) EXPECT_LT(med[t].rms, med[t - 1].rms) << "tolerance index " << t;
   // below 0.5 kN they level off: what is left is the slack gaps' drift while the
-  // train coasts between the release of traction and the dynamic brake (0.2 mm at
-  // 0.25 kN), which decides whether a connection's run-in peak reaches the plateau
-  // of its neighbours (docs/integration.md)
-  for (std::size_t k = n_falling - 1; k < errs.size(); ++k) {
-    EXPECT_LT(errs[k].envelope_rms, 0.006) << "tolerance index " << k;
-    EXPECT_LT(errs[k].envelope, 0.03) << "tolerance index " << k;
+  // train coasts between the release of traction and the dynamic brake, which
+  // decides whether a connection's run-in peak reaches the plateau of its neighbours
+  // (docs/integration.md)
+  for (std::size_t t = n_falling - 1; t < tolerances_kN.size(); ++t) {
+    EXPECT_LT(med[t].rms, 0.006) << "tolerance index " << t;
+    EXPECT_LT(med[t].worst, 0.03) << "tolerance index " << t;
   }
-  EXPECT_LT(errs.back().envelope_rms, 0.1 * errs.front().envelope_rms);
-  // the global peaks are converged at every setting, and closer at the tightest
-  for (const Errors& e : errs) {
-    EXPECT_LT(e.draft, 1e-3);
-    EXPECT_LT(e.buff, 1e-3);
-  }
-  EXPECT_LT(errs.back().draft, errs.front().draft);
-  EXPECT_LT(errs.back().buff, errs.front().buff);
+  EXPECT_LT(med.back().rms, 0.1 * med.front().rms);
+  // the global peaks are converged at every setting in every model, and closer at
+  // the tightest
+  for (const std::vector<Errors>& row : errs)
+    for (const Errors& e : row) {
+      EXPECT_LT(e.draft, 1e-3);
+      EXPECT_LT(e.buff, 1e-3);
+    }
+  EXPECT_LT(med.back().draft, med.front().draft);
+  EXPECT_LT(med.back().buff, med.front().buff);
   // the reference is converged well below every error measured
-  EXPECT_LT(floor.envelope_rms, 0.2 * errs.back().envelope_rms);
+  EXPECT_LT(floor.envelope_rms, 0.2 * med.back().rms);
 }
 
 }  // namespace
