@@ -38,6 +38,13 @@ target_include_directories(trip_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 haulsim_test(recovery_test calibration/recovery_test.cc haulsim::calibration)
 
+# the driving simulator (issue 13): the desk without a screen; scripted drives and
+# their replay; the screen under tmux (skips without tmux)
+haulsim_test(drive_desk_test app/drive_desk_test.cc haulsim::drive_desk)
+add_test(NAME cli_drive COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/drive_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_drive_tmux COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/drive_tmux_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_drive_tmux PROPERTIES SKIP_RETURN_CODE 77)
+
 # command-line checks: bad input fails cleanly (non-zero exit, clear message, no output left)
 add_test(NAME cli_bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
 

@@ -8,6 +8,7 @@
 #include <iostream>
 
 #include "app/calibrate_command.h"
+#include "app/drive_command.h"
 #include "app/run_command.h"
 #include "app/sweep_command.h"
 #ifdef HAULSIM_WITH_MPI
@@ -74,6 +75,17 @@ int Main(int argc, char** argv) {
   cal_cmd->add_option("--threads", cal.threads, "threads over the starts (default: the file's, or all cores)");
   cal_cmd->add_flag("-q,--quiet", cal.quiet, "no progress and no solver summary");
 
+  haulsim::app::DriveArgs drive;
+  CLI::App* drive_cmd = app.add_subcommand(
+      "drive", "drive the scenario's train in real time at a terminal desk; the controls replay with run");
+  drive_cmd->add_option("scenario", drive.scenario, "scenario TOML file")->required();
+  drive_cmd->add_option("--speed-up", drive.speed_up,
+                        "simulated seconds per wall second (default 1: real time), or max");
+  drive_cmd->add_option("--record", drive.record,
+                        "control schedule CSV to write (default drive-YYYYmmdd-HHMMSS.csv, UTC)");
+  drive_cmd->add_option("--script", drive.script, "timed key presses (TIME_S KEY per line) instead of the keyboard");
+  drive_cmd->add_option("--set", drive.overrides, "override a scenario value: dotted.path=value (repeatable)");
+
   std::string params_prefix;
   bool params_markdown = false;
   CLI::App* params_cmd =
@@ -82,11 +94,12 @@ int Main(int argc, char** argv) {
   params_cmd->add_flag("--markdown", params_markdown, "print the table as docs/parameters.md");
 
   if (argc <= 1) {  // a bare `haulsim`: the usage, as a usage error
-    std::cerr << app.help() << "\nerror: give a subcommand (run, sweep, merge, stats, calibrate, params)\n";
+    std::cerr << app.help() << "\nerror: give a subcommand (run, drive, sweep, merge, stats, calibrate, params)\n";
     return static_cast<int>(CLI::ExitCodes::RequiredError);
   }
   CLI11_PARSE(app, argc, argv);
   if (*cal_cmd) return haulsim::app::CalibrateCommand(cal);
+  if (*drive_cmd) return haulsim::app::DriveCommand(drive);
   if (*params_cmd) {
     if (params_markdown) {
       std::fputs(haulsim::io::ParameterTableMarkdown().c_str(), stdout);

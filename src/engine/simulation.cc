@@ -303,6 +303,7 @@ class TripLoop {
   std::vector<std::uint8_t> released_;
   bool any_stuck_ = false;
   bool last_application_avoidable_ = false;  // the latest new air-brake application
+  bool driver_ended_ = false;                // kExternal: OnControl returned false
   // energies at the start, for the ledger
   double KE0_, PE0_, U0_, front0_;
   std::chrono::steady_clock::time_point wall_last_;
@@ -433,6 +434,10 @@ bool TripLoop::StickSlip() {
 void TripLoop::SetControls() {
   const bool act = s_.t_s >= static_cast<double>(k_ctl_) * ctl_dt_ - t_eps_;
   if (act) ++k_ctl_;
+  if (m_.driving.mode == DrivingMode::kExternal) {
+    if (act && observer_ && !observer_->OnControl(m_, s_, ws_, s_.controls)) driver_ended_ = true;
+    return;
+  }
   if (m_.driving.mode == DrivingMode::kSchedule || (m_.driving.mode == DrivingMode::kAuto && act)) {
     switch (m_.driving.mode) {
       case DrivingMode::kNone: s_.controls = Controls{}; break;
@@ -443,6 +448,7 @@ void TripLoop::SetControls() {
         break;
       }
       case DrivingMode::kAuto: s_.controls = AutoDrive(m_, s_.x.data(), s_.v.data(), s_.t_s, s_.driver); break;
+      case DrivingMode::kExternal: break;  // set above
     }
   }
 }
@@ -615,6 +621,11 @@ bool TripLoop::Ended() {
   if (front >= m_.route.end_m()) {
     r_.status = TripStatus::kCompleted;
     r_.message = "lead reached the end of the route";
+    return true;
+  }
+  if (driver_ended_) {
+    r_.status = TripStatus::kStopped;
+    r_.message = "the driver ended the trip";
     return true;
   }
   if (m_.driving.mode == DrivingMode::kAuto && s_.driver.stopping && AllAtRest(s_)) {

@@ -144,6 +144,15 @@ class TripObserver {
   virtual void OnSample(const TrainModel& m, const TrainState& s, const Workspace& ws) = 0;
   // Called about every wall second with the fraction of the route or time done.
   virtual void OnProgress(double /*fraction*/, const TrainState& /*s*/) {}
+  // driving.mode = kExternal only: called at t = 0 and at every driver action (the
+  // control grid of driving.auto.control_interval_s, which every mode's steps land
+  // on), with ws holding the forces of `s`. Sets `controls` for the steps that follow
+  // (they are recorded at this instant in TripResult.controls); false ends the trip
+  // there (status kStopped, "the driver ended the trip").
+  virtual bool OnControl(const TrainModel& /*m*/, const TrainState& /*s*/, const Workspace& /*ws*/,
+                         Controls& /*controls*/) {
+    return true;
+  }
 };
 
 // Runs one trip of m from m.initial until the lead reaches the route end, the train

@@ -56,7 +56,10 @@ struct SolverOptions {
   double max_abs_acceleration_mps2 = 1000.0;
 };
 
-enum class DrivingMode { kNone, kSchedule, kAuto };
+// kExternal: the controls come from outside the engine, from
+// TripObserver::OnControl at every driver action (`haulsim drive`, a person at the
+// desk); no scenario file selects it.
+enum class DrivingMode { kNone, kSchedule, kAuto, kExternal };
 
 // Parameters of the automatic driver (see driver.h).
 struct AutoDriverParams {

@@ -225,12 +225,12 @@ ControlSchedule ReadScheduleCsv(const std::string& path, std::vector<int>* lines
                          std::move(vals));
 }
 
-void WriteScheduleCsv(const std::string& path, const ControlRecord& record) {
+void WriteScheduleCsv(const std::string& path, const ControlRecord& record, const std::string& recorded_by) {
   const std::string tmp = path + ".partial";
   {
     std::ofstream out(tmp);
     if (!out) Fail(path, 0, "cannot write file");
-    out << "# controls recorded by haulsim run; replay with driving.mode = \"schedule\"\n";
+    out << "# controls recorded by " << recorded_by << "; replay with driving.mode = \"schedule\"\n";
     out << "time_s,traction,dynamic_brake,brake_reduction_kPa,emergency,independent_brake\n";
     char buf[256];
     for (std::size_t i = 0; i < record.time_s.size(); ++i) {

@@ -35,6 +35,6 @@ Route ReadRouteCsv(const std::string& path);
 // `lines`, if given, receives the file line of every entry.
 ControlSchedule ReadScheduleCsv(const std::string& path, std::vector<int>* lines = nullptr);
 // Writes a time schedule that replays `record` exactly (17 significant digits).
-void WriteScheduleCsv(const std::string& path, const ControlRecord& record);
+void WriteScheduleCsv(const std::string& path, const ControlRecord& record, const std::string& recorded_by = "haulsim run");
 
 }  // namespace haulsim::io
