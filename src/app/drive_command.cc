@@ -402,7 +402,7 @@ class Screen {
     if (script_) mvprintw(y, cols - 30, "script: %zu key(s) to come", p.script_left);
 
     // key map at the bottom
-    KeyMapLines(rows - 3, cols);
+    KeyMapLines(rows - KeyMapHeight(cols), cols);
     refresh();
     return true;
   }
@@ -473,8 +473,7 @@ class Screen {
     const double zr = std::max(zmax - zmin, 1.0);
     for (int row = 0; row < height; ++row) {
       const double level = zmin + zr * (height - 1 - row + 0.5) / height;
-      mvprintw(y + row, 3, row == 0 ? "%+5.0fm" : (row == height - 1 ? "%+5.0fm" : "      "),
-               row == 0 ? zmax : zmin);
+      if (row == 0 || row == height - 1) mvprintw(y + row, 2, "%6.0f m", row == 0 ? zmax : zmin);
       move(y + row, 14);
       for (int k = 0; k < width; ++k) addch(z[k] >= level ? '#' : ' ');
     }
@@ -517,7 +516,9 @@ class Screen {
     ++y;
     if (nc == 0) return y;
     const int width = static_cast<int>(std::min<std::size_t>(nc, static_cast<std::size_t>(cols - 30)));
-    static const char kLevels[] = " .:-=+*#";  // 8 levels up to the criterion, then '@'
+    // levels: the fraction of the criterion each character stands for (then '@')
+    static const double kThresholds[] = {0.02, 0.05, 0.10, 0.20, 0.35, 0.50, 0.75};
+    static const char kLevels[] = " .:-=+*#";
     for (int row = 0; row < 2; ++row) {
       mvprintw(y + row, 3, row == 0 ? "draft" : "buff");
       move(y + row, 14);
@@ -526,15 +527,31 @@ class Screen {
         double f = 0.0;
         for (std::size_t i = a; i < b; ++i) f = std::max(f, row == 0 ? p.coupler_N[i] : -p.coupler_N[i]);
         const double u = f / kCouplerCriterion_N;
-        const char ch = u > 1.0 ? '@' : kLevels[std::min(7, static_cast<int>(u * 8.0))];
+        int level = 0;
+        for (double th : kThresholds) level += u >= th ? 1 : 0;
+        const char ch = u > 1.0 ? '@' : kLevels[level];
         const short c = u > 1.0 ? kRed : (u > 0.5 ? kYellow : kGreen);
         attron(COLOR_PAIR(c) | (u > 1.0 ? A_BOLD : 0));
         addch(static_cast<chtype>(ch));
         attroff(COLOR_PAIR(c) | (u > 1.0 ? A_BOLD : 0));
       }
     }
-    mvprintw(y + 2, 14, "lead -> tail, %zu connections; green < 50 %%, yellow < 100 %%, red '@' > 2250 kN", nc);
-    return y + 3;
+    mvprintw(y + 2, 14, "lead -> tail, %zu connections. Of 2250 kN: . 2%% : 5%% - 10%% = 20%% + 35%% * 50%% # 75%% @ over", nc);
+    mvprintw(y + 3, 14, "green < 50 %%, yellow 50-100 %%, red over the criterion");
+    return y + 4;
+  }
+  // lines the key map takes at this width (its heading included)
+  static int KeyMapHeight(int cols) {
+    int x = 1, lines = 2;
+    for (const KeyBinding& b : KeyMap()) {
+      const int w = static_cast<int>(std::strlen(b.label)) + 5;
+      if (x + w > cols) {
+        ++lines;
+        x = 1;
+      }
+      x += w;
+    }
+    return lines;
   }
   void KeyMapLines(int y, int cols) {
     attron(A_REVERSE);
