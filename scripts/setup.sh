@@ -11,6 +11,8 @@ PACKAGES=(
   python3-h5py python3-numpy python3-matplotlib
   chromium  # headless: tests/cli/report_test.sh renders scripts/report.py pages
   openmpi-bin libopenmpi-dev
+  libncurses-dev  # haulsim drive: the driver's desk
+  tmux            # tests/cli/drive_tmux_test.sh drives it on a terminal
 )
 missing=()
 for p in "${PACKAGES[@]}"; do
