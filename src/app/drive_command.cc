@@ -823,6 +823,13 @@ int DriveCommand(const DriveArgs& a) {
   // the replay command
   std::string replay = "haulsim run " + Quote(a.scenario);
   for (const std::string& o : a.overrides) replay += " --set " + Quote(o);
+  if (!session.arrived() && result.status == TripStatus::kStopped) {
+    // quit while the train may still move: the replay stops at the same instant (a
+    // time limit on the control grid, which the steps land on anyway)
+    char limit[64];
+    std::snprintf(limit, sizeof limit, " --set solver.max_time_s=%.17g", result.summary.trip_time_s);
+    replay += limit;
+  }
   replay += " --set driving.mode=schedule --set driving.schedule_file=" +
             Quote(std::filesystem::absolute(record).lexically_normal().string()) + " -o " +
             Quote(Beside(record, ".trip.h5"));

@@ -53,7 +53,7 @@ printf '0 w\n' > ok.txt
 
 # --- a scripted drive replays bit for bit --------------------------------------------
 # power, notch back, dynamic brake, an air application and release, the independent
-# brake, then a full-service stop and quit
+# brake, a full-service application and release, power again, and a quit under power
 cat > keys.txt <<'EOT'
 0     w w w w w w w w
 300   s s s
@@ -67,7 +67,9 @@ cat > keys.txt <<'EOT'
 990   k k
 1000  d d d d
 1010  f
-1400  q
+1100  r
+1160  w w w w
+1300  q
 EOT
 "$B" drive "$SC" --script keys.txt --speed-up max --record drive.csv < /dev/null > out.txt 2> err.txt; rc=$?
 [ $rc = 0 ] && [ -s drive.csv ] && [ -s drive.log.csv ] && [ -s drive.summary.txt ] \
@@ -76,10 +78,13 @@ grep -q "^# controls recorded by haulsim drive" drive.csv && grep -q "^800,0,0.7
   && grep -q "^960,0,0.5,0,0,0.5$" drive.csv && grep -q "^1010,0,0,170,0,0$" drive.csv \
   && pass "record: keys at their script times, handle notch/8, reductions in kPa" || { bad "record content"; cat drive.csv; }
 grep -q "trip: stopped (the driver quit)" out.txt && pass "summary says the driver quit" || bad "summary status"
-"$B" run "$SC" -q --set driving.mode=schedule --set driving.schedule_file="$D/drive.csv" -o replay.h5 2> err.txt; rc=$?
+grep -q "^replay: haulsim run .* --set solver.max_time_s=1300 --set driving.mode=schedule --set driving.schedule_file=$D/drive.csv -o drive.trip.h5$" out.txt \
+  && pass "summary gives the replay command (a quit: with the drive's end as the time limit)" || { bad "replay command"; grep replay out.txt; }
+"$B" run "$SC" -q --set solver.max_time_s=1300 --set driving.mode=schedule --set driving.schedule_file="$D/drive.csv" -o replay.h5 2> err.txt; rc=$?
 [ $rc = 0 ] && pass "run replays the record" || { bad "replay: rc $rc"; cat err.txt; }
 $PY "$SRC/tests/cli/drive_compare.py" drive.log.csv drive.summary.txt replay.h5 > cmp.txt; rc=$?
-[ $rc = 0 ] && pass "replay bit-identical to the drive: $(cat cmp.txt)" || { bad "replay differs"; cat cmp.txt; }
+[ $rc = 0 ] && grep -q "t = 0 to 1300.0 s" cmp.txt && pass "replay bit-identical to the drive: $(cat cmp.txt)" \
+  || { bad "replay differs"; cat cmp.txt; }
 
 # --- the demo drive: the whole route -------------------------------------------------
 "$B" drive "$SC" --script "$SRC/studies/drive/demo_keys.txt" --speed-up max --record demo.csv < /dev/null > out.txt 2> err.txt; rc=$?
