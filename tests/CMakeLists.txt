@@ -41,6 +41,8 @@ haulsim_test(recovery_test calibration/recovery_test.cc haulsim::calibration)
 # the driving simulator (issue 13): the desk without a screen; scripted drives and
 # their replay; the screen under tmux (skips without tmux)
 haulsim_test(drive_desk_test app/drive_desk_test.cc haulsim::drive_desk)
+haulsim_test(external_drive_test validation/external_drive_test.cc haulsim::io)
+target_include_directories(external_drive_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_test(NAME cli_drive COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/drive_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_drive_tmux COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/drive_tmux_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_drive_tmux PROPERTIES SKIP_RETURN_CODE 77)
