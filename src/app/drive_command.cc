@@ -49,7 +49,9 @@ namespace {
 constexpr double kCouplerCriterion_N = 2250e3;                    // the studies' force limit
 constexpr double kAccelerationCriterion_mps2 = units::kGravity_mps2;  // the studies' 1 g
 constexpr double kArrivalZone_m = 2000.0;  // at rest this near the route end: arrived
-constexpr int kMinColumns = 100, kMinLines = 32;
+// the desk's lines above the key map (title to the note line); the key map below takes
+// 4 lines at 100 columns, so the smallest screen is 100 x 35
+constexpr int kMinColumns = 100, kDeskLines = 31;
 constexpr double kProfileAhead_m = 5000.0;
 
 std::atomic<int> g_drive_signal{0};
@@ -294,7 +296,7 @@ class Screen {
     erase();
     int rows = 0, cols = 0;
     getmaxyx(stdscr, rows, cols);
-    if (cols < kMinColumns || rows < kMinLines) {
+    if (cols < kMinColumns || rows < MinLines(cols)) {
       DrawTooSmall(rows, cols);
       refresh();
       return false;
@@ -394,15 +396,19 @@ class Screen {
     if (p.behind) warn += Format("CANNOT KEEP UP: running at x%.1f   ", p.achieved);
     if (!warn.empty()) {
       attron(COLOR_PAIR(kRed) | A_BOLD | A_REVERSE);
-      mvprintw(y, 1, " %s", warn.c_str());
+      mvaddnstr(y, 1, (" " + warn).c_str(), cols - 2);  // cut at the edge, never wrapped
       attroff(COLOR_PAIR(kRed) | A_BOLD | A_REVERSE);
     }
     ++y;
-    if (!p.note.empty()) mvprintw(y, 1, "note: %s", p.note.c_str());
-    if (script_) mvprintw(y, cols - 30, "script: %zu key(s) to come", p.script_left);
+    if (!p.note.empty()) mvaddnstr(y, 1, ("note: " + p.note).c_str(), cols - 2);
 
     // key map at the bottom
     KeyMapLines(rows - KeyMapHeight(cols), cols);
+    if (script_) {
+      attron(A_REVERSE);
+      mvprintw(rows - KeyMapHeight(cols), cols - 30, "script: %zu key(s) to come", p.script_left);
+      attroff(A_REVERSE);
+    }
     refresh();
     return true;
   }
@@ -511,7 +517,7 @@ class Screen {
       if (p.coupler_N[i] > dmax) dmax = p.coupler_N[i], di = static_cast<int>(i);
       if (-p.coupler_N[i] > bmax) bmax = -p.coupler_N[i], bi = static_cast<int>(i);
     }
-    mvprintw(y, 14, "draft max %6.0f kN (conn %d)  buff max %6.0f kN (conn %d)  trip peaks %.0f / %.0f kN", dmax / 1000.0,
+    mvprintw(y, 14, "draft %5.0f kN (conn %d)  buff %5.0f kN (conn %d)  trip peaks %.0f / %.0f kN", dmax / 1000.0,
              di, bmax / 1000.0, bi, p.draft_peak_N / 1000.0, p.buff_peak_N / 1000.0);
     ++y;
     if (nc == 0) return y;
@@ -536,10 +542,11 @@ class Screen {
         attroff(COLOR_PAIR(c) | (u > 1.0 ? A_BOLD : 0));
       }
     }
-    mvprintw(y + 2, 14, "lead -> tail, %zu connections. Of 2250 kN: . 2%% : 5%% - 10%% = 20%% + 35%% * 50%% # 75%% @ over", nc);
-    mvprintw(y + 3, 14, "green < 50 %%, yellow 50-100 %%, red over the criterion");
+    mvprintw(y + 2, 14, "lead -> tail, %zu connections; a character: the largest force of its connections", nc);
+    mvprintw(y + 3, 14, "of 2250 kN: .2%% :5%% -10%% =20%% +35%% *50%% #75%% @over; green <50%%, yellow <100%%, red over");
     return y + 4;
   }
+  static int MinLines(int cols) { return kDeskLines + KeyMapHeight(cols); }
   // lines the key map takes at this width (its heading included)
   static int KeyMapHeight(int cols) {
     int x = 1, lines = 2;
@@ -576,7 +583,7 @@ class Screen {
     const char* l1 = "haulsim drive: the terminal is too small";
     char l2[96], l3[96];
     std::snprintf(l2, sizeof l2, "it is %d x %d; the desk needs at least %d x %d (columns x lines)", cols, rows,
-                  kMinColumns, kMinLines);
+                  kMinColumns, MinLines(std::max(cols, kMinColumns)));
     std::snprintf(l3, sizeof l3, "the drive is paused: enlarge the window, or press q to quit");
     int y = std::max(0, rows / 2 - 1);
     for (const char* l : {static_cast<const char*>(l1), static_cast<const char*>(l2), static_cast<const char*>(l3)}) {

@@ -16,19 +16,19 @@ namespace haulsim::app {
 
 const std::vector<KeyBinding>& KeyMap() {
   static const std::vector<KeyBinding> map = {
-      {'w', DeskAction::kThrottleUp, "throttle_up", "throttle notch up"},
-      {'s', DeskAction::kThrottleDown, "throttle_down", "throttle notch down"},
-      {'e', DeskAction::kDynamicBrakeUp, "db_up", "dynamic brake up"},
-      {'d', DeskAction::kDynamicBrakeDown, "db_down", "dynamic brake down"},
-      {'r', DeskAction::kRelease, "release", "brake valve: release"},
+      {'w', DeskAction::kThrottleUp, "throttle_up", "throttle up"},
+      {'s', DeskAction::kThrottleDown, "throttle_down", "throttle down"},
+      {'e', DeskAction::kDynamicBrakeUp, "db_up", "dyn brake up"},
+      {'d', DeskAction::kDynamicBrakeDown, "db_down", "dyn brake down"},
+      {'r', DeskAction::kRelease, "release", "release"},
       {'m', DeskAction::kMinimumService, "minimum", "minimum service"},
-      {'b', DeskAction::kFurtherReduction, "further", "further reduction 20 kPa"},
+      {'b', DeskAction::kFurtherReduction, "further", "further reduction"},
       {'f', DeskAction::kFullService, "full", "full service"},
       {'x', DeskAction::kEmergency, "emergency", "EMERGENCY"},
-      {'i', DeskAction::kIndependentUp, "independent_up", "independent brake on"},
-      {'k', DeskAction::kIndependentDown, "independent_down", "independent brake off"},
-      {'p', DeskAction::kPause, "pause", "pause / resume"},
-      {'q', DeskAction::kQuit, "quit", "quit (writes the record)"},
+      {'i', DeskAction::kIndependentUp, "independent_up", "indep. brake on"},
+      {'k', DeskAction::kIndependentDown, "independent_down", "indep. brake off"},
+      {'p', DeskAction::kPause, "pause", "pause/resume"},
+      {'q', DeskAction::kQuit, "quit", "quit"},
   };
   return map;
 }

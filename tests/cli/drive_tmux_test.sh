@@ -52,7 +52,7 @@ start desk 120 40
 if wait_for desk "THROTTLE +notch 0/8" 20; then
   pass "desk drawn: throttle notch 0/8"
   grep -q "^ SPEED  *0.0 km/h" screen.txt && pass "speed 0.0 km/h at the start" || { bad "start speed"; cat screen.txt; }
-  grep -q "^ KEYS" screen.txt && grep -q "q quit" screen.txt && grep -q "w throttle notch up" screen.txt \
+  grep -q "^ KEYS" screen.txt && grep -q "q quit" screen.txt && grep -q "w throttle up" screen.txt \
     && pass "key map on screen" || { bad "key map"; cat screen.txt; }
 else
   bad "no desk on the screen"; cat screen.txt
@@ -94,7 +94,7 @@ fi
 # --- too small -----------------------------------------------------------------------
 start small 60 20
 if wait_for small "terminal is too small" 20; then
-  grep -q "it is 60 x 20; the desk needs at least 100 x 32" screen.txt && pass "small window: a clear message" \
+  grep -q "it is 60 x 20; the desk needs at least 100 x 35" screen.txt && pass "small window: a clear message" \
     || { bad "small message"; cat screen.txt; }
   grep -q "THROTTLE\|SPEED\|COUPLERS" screen.txt && { bad "desk drawn into a small window"; cat screen.txt; } \
     || pass "nothing else drawn"
