@@ -7,6 +7,7 @@
 #    notches 4 and 2;
 #  - a 60 x 20 window: a clear "too small" message and nothing else; the drive waits;
 #    when the window grows to 120 x 40 the desk appears; q quits with exit 0;
+#  - at x100000 the screen says CANNOT KEEP UP;
 #  - a --script drive on the screen writes the same record and log as headless.
 # Skips (exit 77) without tmux.
 # Usage: bash tests/cli/drive_tmux_test.sh BUILD/haulsim SOURCE_DIR
@@ -63,6 +64,7 @@ sleep 3  # 60 simulated seconds at x20
 T capture-pane -p -t desk > screen.txt
 v=$(speed)
 awk -v v="$v" 'BEGIN { exit !(v > 1.0) }' && pass "speed rises under power: $v km/h" || { bad "speed did not rise: '$v'"; cat screen.txt; }
+T capture-pane -p -e -t desk | grep -q $'\e\\[32m' && pass "colours on the screen (green bars)" || bad "no colours"
 T send-keys -t desk s s
 wait_for desk "THROTTLE +notch 2/8" 5 && pass "s s: notch 2/8" || { bad "notch after s s"; cat screen.txt; }
 T send-keys -t desk e
@@ -107,6 +109,15 @@ wait_for small "THROTTLE +notch 0/8" 10 && grep -q "t 0:00:00.0" screen.txt \
   && pass "grown to 120 x 40: the desk appears, the drive waited at t = 0" || { bad "after resize"; cat screen.txt; }
 T send-keys -t small q
 wait_rc small && [ "$(cat "$D/small.rc")" = 0 ] && pass "q: exit 0" || bad "small: exit $(cat "$D/small.rc" 2>/dev/null)"
+
+# --- a machine that cannot keep up says so ------------------------------------------
+printf '0 w w w w w w w w\n' > power.txt  # a moving train costs the machine more than x100000
+T new-session -d -s behind -x 120 -y 40 \
+  "cd '$D'; TERM=xterm-256color '$B' drive '$SC' --script power.txt --speed-up 100000 --record '$D/behind.csv'; echo \$? > '$D/behind.rc'; sleep 60"
+wait_for behind "CANNOT KEEP UP: running at x[0-9.]+" 15 && pass "x100000: the screen says it cannot keep up" \
+  || { bad "no CANNOT KEEP UP"; cat screen.txt; }
+T send-keys -t behind q
+wait_rc behind && [ "$(cat "$D/behind.rc")" = 0 ] && pass "q: exit 0" || bad "behind: exit $(cat "$D/behind.rc" 2>/dev/null)"
 
 # --- a scripted drive on the screen equals the same drive headless --------------------
 printf '0 w w w w w w\n200 s s s s s s\n205 e e e\n400 m\n500 q\n' > keys.txt
