@@ -86,7 +86,7 @@ struct LogRow {
 class DriveSession : public TripObserver {
  public:
   DriveSession(const TrainModel& m, double speed_up, std::vector<ScriptKey> script)
-      : m_(m), desk_(m.air_brake.curves), pacer_(speed_up), script_(std::move(script)) {}
+      : desk_(m.air_brake.curves), pacer_(speed_up), script_(std::move(script)) {}
 
   // physics thread -----------------------------------------------------------------
   bool OnControl(const TrainModel& m, const TrainState& s, const Workspace& ws, Controls& controls) override {
@@ -261,7 +261,6 @@ class DriveSession : public TripObserver {
     p.script_left = script_.size() - next_key_;
   }
 
-  const TrainModel& m_;
   DriverDesk desk_;
   Pacer pacer_;
   std::vector<ScriptKey> script_;
