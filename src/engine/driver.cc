@@ -107,19 +107,21 @@ Controls AutoDrive(const TrainModel& m, const double* x, const double* v, double
   // the speed control aims at the plan anticipation_s ahead where that is lower: the
   // handle takes that long to move from power to full brake (the air brake below
   // still answers to the plan here)
-  const double aim = std::min(target, d.plan.At(s_front + std::max(0.0, speed) * p.anticipation_s));
+  // (a train rolling back looks at where it is, not behind it)
+  const double lookahead_m = std::max(0.0, speed) * p.anticipation_s;
+  const double s_ahead = s_front + lookahead_m;
+  const double aim = std::min(target, d.plan.At(s_ahead));
 
   // feed-forward: force the train needs to hold its speed, and what the locos can
   // give. Anticipation: where the train will need more braking within
   // anticipation_s (a descent ahead), the dynamic brake comes in now, since the
   // handle takes that long to reach it.
   double need = HoldingForce(m, x, 0.0, speed), traction_cap = 0.0, brake_cap = 0.0;
-  if (p.anticipation_s > 0.0) need = std::min(need, HoldingForce(m, x, speed * p.anticipation_s, speed));
+  if (p.anticipation_s > 0.0) need = std::min(need, HoldingForce(m, x, lookahead_m, speed));
   // and the force to follow the plan where it falls (a braking curve): the inertia
   // times the deceleration dv/dt = v dv_plan/ds it asks of the train at this speed
   if (aim > 0.0 && aim >= speed - p.apply_overspeed_mps) {
-    const double s_aim = s_front + speed * p.anticipation_s;
-    const double slope = (d.plan.At(s_aim + d.plan.ds_m) - d.plan.At(s_aim)) / d.plan.ds_m;
+    const double slope = (d.plan.At(s_ahead + d.plan.ds_m) - d.plan.At(s_ahead)) / d.plan.ds_m;
     if (slope < 0.0) need += d.plan.inertia_kg * speed * slope;
   }
   for (std::size_t j = 0; j < m.locos.size(); ++j) {
