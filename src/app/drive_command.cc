@@ -39,6 +39,7 @@
 #include "engine/simulation.h"
 #include "engine/units.h"
 #include "io/csv.h"
+#include "io/hdf5_file.h"
 #include "io/input_error.h"
 #include "io/scenario.h"
 #include "io/toml_reader.h"
@@ -598,14 +599,7 @@ class Screen {
 
 // ---- files ---------------------------------------------------------------------------
 
-std::string DefaultRecordName() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buf[64];
-  std::strftime(buf, sizeof buf, "drive-%Y%m%d-%H%M%S.csv", &tm);
-  return buf;
-}
+std::string DefaultRecordName() { return io::UtcNow("drive-%Y%m%d-%H%M%S.csv"); }
 
 // "dir/name.csv" -> "dir/name" + suffix
 std::string Beside(const std::string& record, const std::string& suffix) {

@@ -10,14 +10,15 @@
 
 namespace haulsim::io {
 
-std::string UtcNowIso() {
+std::string UtcNow(const char* format) {
   const std::time_t now = std::time(nullptr);
   std::tm tm{};
   gmtime_r(&now, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
+  char buf[64];
+  return std::strftime(buf, sizeof buf, format, &tm) > 0 ? std::string(buf) : std::string();
 }
+
+std::string UtcNowIso() { return UtcNow("%Y-%m-%dT%H:%M:%SZ"); }
 
 
 static_assert(std::is_same_v<hid_t, std::int64_t>, "hid_t is stored as std::int64_t");

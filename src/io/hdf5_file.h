@@ -11,6 +11,8 @@ namespace haulsim::io {
 
 // The current UTC time as ISO 8601 (for the `created_utc` attributes).
 std::string UtcNowIso();
+// The current UTC time through strftime's `format` (at most 63 characters out).
+std::string UtcNow(const char* format);
 
 // True if an HDF5 file is still open: one whose close failed (its writes could not be
 // completed). HDF5 1.10 crashes when it closes such a file at exit (H5F__close_cb), so
