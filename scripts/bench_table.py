@@ -166,15 +166,19 @@ def main():
                 'set = ["solver.max_time_s=60", "solver.output_interval_s=5"]\nseed = 1\ndesign = "lhs"\nsamples = 16\n'
                 'outputs = ["max_buff_force", "max_draft_force"]\n'
                 '[[parameter]]\npath = "draft_gears.MT2.slack_mm"\nmin = 5.0\nmax = 25.0\n')
-    rate = {}
-    for th in (1, 2):
-        walls = []
-        for _ in range(a.runs):
+    # 1 and 2 threads alternate, so that a change of the machine's speed during the
+    # measurement (other jobs) falls on both alike; the efficiency is the median of
+    # the pairs' ratios, each pair measured back to back
+    walls = {1: [], 2: []}
+    for _ in range(a.runs):
+        for th in (1, 2):
             w, _p = run([hs, "sweep", study, "-o", os.path.join(tmp, f"th{th}.h5"), "-q", "--overwrite", "--threads", str(th)])
-            walls.append(w)
-        rate[th] = 16 / statistics.median(walls)
+            walls[th].append(w)
+    rate = {th: 16 / statistics.median(walls[th]) for th in walls}
+    eff = statistics.median(w1 / (2.0 * w2) for w1, w2 in zip(walls[1], walls[2]))
     print(f"\nsweep of 16 DP emergency stops: {rate[1]:.2f} runs/s on 1 thread, {rate[2]:.2f} runs/s on 2 threads, "
-          f"parallel efficiency {100 * rate[2] / (2 * rate[1]):.0f} %")
+          f"parallel efficiency {100 * eff:.0f} % (median of {a.runs} back-to-back pairs: "
+          + ", ".join(f"{100 * w1 / (2.0 * w2):.0f} %" for w1, w2 in zip(walls[1], walls[2])) + ")")
 
     # peak memory of scalar sweeps
     mem = {}
