@@ -40,38 +40,39 @@ class Route {
   double MinSpeedLimit(double a_m, double b_m) const;
   // Index of the segment [p_i, p_{i+1}) containing s.
   std::size_t Segment(double s_m) const;
-  // The same, walking from a previous answer (O(1) for a vehicle moving along; the
-  // common case, s still in the hinted segment, is inline).
-  std::size_t Segment(double s_m, std::size_t& hint) const {
-    const std::vector<RoutePoint>& p = d_->points;
-    const std::size_t i = hint;
-    if (i + 1 < p.size() && s_m >= p[i].position_m && s_m < p[i + 1].position_m) return i;
-    return SegmentNear(s_m, hint);
-  }
-  // Grade and curve radius at s (GradeIn and CurveRadiusIn of one segment lookup), for
-  // the force evaluation.
+  // Grade and curvature of one segment, for the force evaluation.
   struct Track {
     double grade = 0.0;
     double curve_radius_m = 0.0;
     double curving_ratio = 0.0;  // w_r / 1000 = (600 / R) / 1000 (0 on tangent track), as in CurvingResistance
   };
-  Track TrackAt(double s_m, std::size_t& hint) const {
-    const std::size_t seg = Segment(s_m, hint);
-    return s_m < start_m() || s_m >= end_m() ? Track{} : d_->track[seg];
-  }
-  // The tables behind TrackAt, for a loop over many vehicles that hoists them (the
-  // compiler cannot: the loop's stores might alias them). At s, with the segment of
-  // Segment(s, hint): off the route (s < positions[0] or s >= positions[n - 1]) the
-  // track is level and tangent, else track[segment].
+  // The route's tables as plain pointers, for a loop over many vehicles that holds
+  // them in registers (the compiler cannot hoist them out of a loop whose stores might
+  // alias them).
   struct TrackTable {
+    const Route* route;
     const RoutePoint* points;
     const Track* track;
     std::size_t n;
     double start_m, end_m;
+    // Segment(s) walking from a previous answer: O(1) for a vehicle moving along; the
+    // common case, s still in the hinted segment, is inline.
+    std::size_t Segment(double s_m, std::size_t& hint) const {
+      const std::size_t i = hint;
+      if (i + 1 < n && s_m >= points[i].position_m && s_m < points[i + 1].position_m) return i;
+      return route->SegmentNear(s_m, hint);
+    }
+    // The track of segment seg at s: level and tangent off the route.
+    const Track& At(std::size_t seg, double s_m) const {
+      static constexpr Track kOffRoute{};
+      return s_m < start_m || s_m >= end_m ? kOffRoute : track[seg];
+    }
   };
   TrackTable Tables() const {
-    return {d_->points.data(), d_->track.data(), d_->points.size(), start_m(), end_m()};
+    return {this, d_->points.data(), d_->track.data(), d_->points.size(), start_m(), end_m()};
   }
+  // Segment(s) walking from a previous answer (TrackTable::Segment).
+  std::size_t Segment(double s_m, std::size_t& hint) const { return Tables().Segment(s_m, hint); }
   // Segment queries (for use with Segment(s, hint)); beyond the route ends the
   // track is level and tangent.
   double GradeIn(std::size_t seg, double s_m) const {

@@ -116,14 +116,10 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
   const Route::TrackTable route = m.route.Tables();
   for (std::size_t i = 0; i < n; ++i) {
     const double xi = x[i];
-    std::size_t seg = route_hint[i];
-    if (!(seg + 1 < route.n && xi >= route.points[seg].position_m && xi < route.points[seg + 1].position_m))
-      seg = m.route.Segment(xi, route_hint[i]);
-    const bool on_route = !(xi < route.start_m || xi >= route.end_m);
-    const double grade = on_route ? route.track[seg].grade : 0.0;
-    curving[i] = on_route ? route.track[seg].curving_ratio : 0.0;
+    const Route::Track& track = route.At(route.Segment(xi, route_hint[i]), xi);
+    curving[i] = track.curving_ratio;
     double drive = (i > 0 ? coupler[i - 1] : 0.0) - (i < nc ? coupler[i] : 0.0);
-    drive_N[i] = drive + GravityForce(vc[i].resistance, grade);
+    drive_N[i] = drive + GravityForce(vc[i].resistance, track.grade);
     brake_pressure[i] = 0.0;
   }
   const bool braking = air && !s.brake.idle;
