@@ -28,7 +28,6 @@
 #include <deque>
 #include <exception>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <mutex>
 #include <sstream>
@@ -608,26 +607,6 @@ std::string Beside(const std::string& record, const std::string& suffix) {
   return p.string() + suffix;
 }
 
-// Writes text through path.partial and a rename; throws io::InputError on failure.
-void WriteWhole(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".partial";
-  {
-    std::ofstream out(tmp);
-    if (!out) throw io::InputError(path + ": cannot write file");
-    out << text;
-    out.flush();
-    if (!out) {
-      out.close();
-      std::remove(tmp.c_str());
-      throw io::InputError(path + ": write failed");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw io::InputError(path + ": cannot move the finished file into place");
-  }
-}
-
 std::string LogCsv(const std::vector<LogRow>& log) {
   std::string s =
       "# haulsim drive log: one row per output sample (solver.output_interval_s), compared with the replay\n"
@@ -848,8 +827,8 @@ int DriveCommand(const DriveArgs& a) {
   summary << "replay: " << replay << "\n";
   try {
     io::WriteScheduleCsv(record, result.controls, "haulsim drive");
-    WriteWhole(log_path, LogCsv(session.log()));
-    WriteWhole(summary_path, summary.str());
+    io::WriteTextFile(log_path, LogCsv(session.log()));
+    io::WriteTextFile(summary_path, summary.str());
   } catch (const io::InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 4;

@@ -2,9 +2,9 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 
+#include "io/csv.h"
 #include "io/hdf5_file.h"
 #include "io/toml_reader.h"
 #include "io/trip_file.h"
@@ -189,16 +189,7 @@ void WriteParamsToml(const std::string& path, const io::CalibrationSpec& spec, c
     os << "\n";
   }
   io::EmitTable(os, root, "");
-  const std::string tmp = path + ".partial";
-  {
-    std::ofstream out(tmp);
-    out << os.str();
-    if (!out) {
-      fs::remove(tmp);
-      throw std::runtime_error("cannot write " + tmp);
-    }
-  }
-  fs::rename(tmp, path);
+  io::WriteTextFile(path, os.str());
 }
 
 }  // namespace haulsim::calibration

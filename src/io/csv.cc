@@ -225,32 +225,38 @@ ControlSchedule ReadScheduleCsv(const std::string& path, std::vector<int>* lines
                          std::move(vals));
 }
 
-void WriteScheduleCsv(const std::string& path, const ControlRecord& record, const std::string& recorded_by) {
+void WriteTextFile(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".partial";
   {
     std::ofstream out(tmp);
     if (!out) Fail(path, 0, "cannot write file");
-    out << "# controls recorded by " << recorded_by << "; replay with driving.mode = \"schedule\"\n";
-    out << "time_s,traction,dynamic_brake,brake_reduction_kPa,emergency,independent_brake\n";
-    char buf[256];
-    for (std::size_t i = 0; i < record.time_s.size(); ++i) {
-      const Controls& c = record.controls[i];
-      std::snprintf(buf, sizeof buf, "%.17g,%.17g,%.17g,%.17g,%d,%.17g\n", record.time_s[i], c.traction,
-                    c.dynamic_brake, units::NToKn(c.brake.reduction_Pa), c.brake.emergency ? 1 : 0,
-                    c.brake.independent);
-      out << buf;
-    }
+    out << text;
     out.flush();
     if (!out) {
+      const int e = errno;
       out.close();
       std::remove(tmp.c_str());
-      Fail(path, 0, std::string("write failed (") + std::strerror(errno) + ")");
+      Fail(path, 0, std::string("write failed (") + std::strerror(e) + ")");
     }
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     std::remove(tmp.c_str());
     Fail(path, 0, "cannot move the finished file into place");
   }
+}
+
+void WriteScheduleCsv(const std::string& path, const ControlRecord& record, const std::string& recorded_by) {
+  std::string text = "# controls recorded by " + recorded_by + "; replay with driving.mode = \"schedule\"\n" +
+                     "time_s,traction,dynamic_brake,brake_reduction_kPa,emergency,independent_brake\n";
+  char buf[256];
+  for (std::size_t i = 0; i < record.time_s.size(); ++i) {
+    const Controls& c = record.controls[i];
+    std::snprintf(buf, sizeof buf, "%.17g,%.17g,%.17g,%.17g,%d,%.17g\n", record.time_s[i], c.traction,
+                  c.dynamic_brake, units::NToKn(c.brake.reduction_Pa), c.brake.emergency ? 1 : 0,
+                  c.brake.independent);
+    text += buf;
+  }
+  WriteTextFile(path, text);
 }
 
 }  // namespace haulsim::io

@@ -34,7 +34,12 @@ Route ReadRouteCsv(const std::string& path);
 // Control schedule CSV: time_s or position_m, then traction, dynamic_brake.
 // `lines`, if given, receives the file line of every entry.
 ControlSchedule ReadScheduleCsv(const std::string& path, std::vector<int>* lines = nullptr);
-// Writes a time schedule that replays `record` exactly (17 significant digits).
+// Writes `text` to path.partial and renames it to `path` once it is all on disk, so
+// an existing `path` is only ever replaced by a whole file; on failure removes the
+// partial file and throws InputError naming `path` and why.
+void WriteTextFile(const std::string& path, const std::string& text);
+// Writes a time schedule that replays `record` exactly (17 significant digits), as
+// WriteTextFile.
 void WriteScheduleCsv(const std::string& path, const ControlRecord& record, const std::string& recorded_by = "haulsim run");
 
 }  // namespace haulsim::io
