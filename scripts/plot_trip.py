@@ -13,6 +13,9 @@ Writes
     PREFIX_energy.png            energy ledger (kWh) with % of traction on the bars
     PREFIX_force_deflection.png  only for 2-vehicle trips (impact tests): coupler force
                                  against deflection of connection 0 (hysteresis loop)
+    PREFIX_solver.png            solver steps per simulated second against time, over
+                                 the largest draft and buff force in the train (only for
+                                 files with /history/solver_steps and two samples or more)
 and the set after Figs. 7 to 11 of Wu, Luo & Cole (2014), against distance (km):
     PREFIX_fig7_route_controls.png  (a) track elevation (m), (b) curvature (1/km),
                                  (c) controls: traction and dynamic-brake handles, and the
@@ -185,6 +188,8 @@ class Trip:
         self.env_min_kN = env["connection_min_force"] / 1000.0
 
         self._read_paper_set(f, n)
+        steps = self._optional(f, "/history/solver_steps")
+        self.solver_steps = steps if steps is not None and steps.shape == (n,) else None
         self.deflection_mm = None
         if self.n_vehicles == 2:
             d = self._need(f, DEFLECTION_DATASET)
@@ -282,6 +287,31 @@ def plot_speed(trip, path, written):
     ax2.set_xlabel("lead front position (km)")
     ax2.grid(True, alpha=0.3)
     ax2.legend(loc="best")
+    fig.tight_layout()
+    save(fig, path, written)
+
+
+def plot_solver(trip, path, written):
+    """Where the adaptive solver spent its steps: steps per simulated second between
+    samples, over the train's largest draft and buff force."""
+    t = trip.time_s
+    dt = np.diff(t)
+    rate = np.diff(trip.solver_steps) / np.where(dt > 0, dt, np.nan)
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(11, 7), sharex=True,
+                                   gridspec_kw={"height_ratios": [1, 1]})
+    ax1.set_title(trip.title(f"Solver steps ({int(trip.solver_steps[-1]):,} in all)"))
+    ax1.step(t[1:], np.maximum(rate, 0.1), where="pre", color="tab:blue", lw=0.9)
+    ax1.set_yscale("log")
+    ax1.set_ylabel("steps per simulated second")
+    ax1.grid(True, which="both", alpha=0.3)
+    if trip.coupler_kN.shape[1] > 0:
+        ax2.plot(t, np.max(trip.coupler_kN, axis=1), color="tab:red", lw=0.9, label="largest draft")
+        ax2.plot(t, np.min(trip.coupler_kN, axis=1), color="tab:blue", lw=0.9, label="largest buff")
+        ax2.axhline(0.0, color="0.5", lw=0.6)
+        ax2.legend(loc="best", fontsize="small")
+    ax2.set_ylabel("coupler force (kN)\n+ draft / \u2212 buff")
+    ax2.set_xlabel("time (s)")
+    ax2.grid(True, alpha=0.3)
     fig.tight_layout()
     save(fig, path, written)
 
@@ -640,6 +670,8 @@ def main(argv=None):
         plot_energy(trip, prefix + "_energy.png", written)
         if trip.n_vehicles == 2:
             plot_force_deflection(trip, prefix + "_force_deflection.png", written)
+        if trip.solver_steps is not None and trip.time_s.size >= 2:
+            plot_solver(trip, prefix + "_solver.png", written)
         plot_fig7(trip, prefix + "_fig7_route_controls.png", written)
         plot_fig8a(trip, prefix + "_fig8a_speed.png", written)
         plot_fig8b(trip, prefix + "_fig8b_coupler_forces.png", written)

@@ -409,6 +409,11 @@ def trip_section(page, path, g, prefix, title_note=""):
                         "Fig. 10: the energy ledger so far (kWh) against distance." + title_note, trip)
         page.figure(plot_trip.plot_fig11, f"{prefix}fig11_energy_composition.png",
                     "Fig. 11: the composition of the traction energy (%)." + title_note, trip)
+        if trip.solver_steps is not None and trip.time_s.size >= 2:
+            page.figure(plot_trip.plot_solver, f"{prefix}solver.png",
+                        "Where the solver worked: accepted steps per simulated second, over the largest draft and "
+                        "buff force in the train. Slack run-ins and draft-buff transitions take hundreds of steps "
+                        "a second; a steady train a few." + title_note, trip)
 
 
 class _Nop:

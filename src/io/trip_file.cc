@@ -134,7 +134,7 @@ struct TripFileWriter::Impl {
   }
   H5File* open() const { return ext ? ext : file.get(); }
   // 1-D histories
-  std::unique_ptr<SeriesAppender> time, traction, dynamic_brake, speed_limit, lead_front, target;
+  std::unique_ptr<SeriesAppender> time, traction, dynamic_brake, speed_limit, lead_front, target, steps;
   // the energy ledger so far, Eqs. (7)-(9), one series per term (kEnergyTerms)
   std::vector<std::unique_ptr<SeriesAppender>> energy;
   bool have_energy0 = false;
@@ -154,6 +154,7 @@ struct TripFileWriter::Impl {
     speed_limit.reset();
     lead_front.reset();
     target.reset();
+    steps.reset();
     position.reset();
     velocity.reset();
     acceleration.reset();
@@ -276,6 +277,7 @@ void TripFileWriter::Init(const TrainModel& m, const TripFileInputs& inputs) {
   w.speed_limit = std::make_unique<SeriesAppender>(f, w.P("/history/speed_limit"), "m/s");
   w.lead_front = std::make_unique<SeriesAppender>(f, w.P("/history/lead_front_position"), "m");
   w.target = std::make_unique<SeriesAppender>(f, w.P("/history/target_speed"), "m/s");
+  w.steps = std::make_unique<SeriesAppender>(f, w.P("/history/solver_steps"), "1");
   for (const char* term : kEnergyTerms)
     w.energy.push_back(std::make_unique<SeriesAppender>(f, w.P(std::string("/history/energy/") + term), "J"));
   if (nl > 0) {
@@ -308,6 +310,8 @@ void TripFileWriter::OnSample(const TrainModel& m, const TrainState& s, const Wo
   w.target->Append(m.driving.mode == DrivingMode::kAuto && !s.driver.plan.v_mps.empty()
                        ? s.driver.target_mps
                        : std::numeric_limits<double>::quiet_NaN());
+  // accepted solver steps so far: their differences show where the steps went
+  w.steps->Append(static_cast<double>(s.step));
   // the ledger so far: work integrals, and the changes since the first sample (the
   // start of the trip) of the kinetic, potential and stored gear energy
   const double KE = KineticEnergy(m, s.v), PE = PotentialEnergy(m, s.x), U = StoredGearEnergy(m, s.x);
@@ -404,7 +408,7 @@ void TripFileWriter::Commit(const TrainModel& m, const TripResult& r) {
   // (RowAppender flushes in its destructor, which cannot report)
   const std::size_t rows = w.time->rows();
   for (SeriesAppender* a : {w.time.get(), w.traction.get(), w.dynamic_brake.get(), w.speed_limit.get(),
-                            w.lead_front.get(), w.target.get()})
+                            w.lead_front.get(), w.target.get(), w.steps.get()})
     a->Flush();
   for (auto& a : w.energy) a->Flush();
   w.CloseHistories();

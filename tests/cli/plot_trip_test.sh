@@ -17,7 +17,7 @@ TMP=$(mktemp -d); trap 'rm -rf "$TMP"' EXIT
 if ! "$PY" "$SRC/scripts/plot_trip.py" "$TMP/trip.h5" -o "$TMP/fig" > "$TMP/out.txt" 2>&1; then
   echo "FAIL: plot_trip.py exited non-zero:"; cat "$TMP/out.txt"; exit 1
 fi
-for f in speed forces energy fig7_route_controls fig8a_speed fig8b_coupler_forces fig8c_accelerations \
+for f in speed forces energy solver fig7_route_controls fig8a_speed fig8b_coupler_forces fig8c_accelerations \
          fig9_locomotives fig10_energy_history fig11_energy_composition; do
   p="$TMP/fig_$f.png"
   if [ -s "$p" ] && [ "$(head -c 4 "$p" | od -An -c | tr -d ' ')" = "211PNG" ]; then

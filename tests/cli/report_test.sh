@@ -81,7 +81,7 @@ check_report() {  # name file kind figure...
     || bad "$name: no screenshot"
 }
 
-check_report trip_report trip.h5 trip speed.png forces.png accelerations.png brakes.png energy.png
+check_report trip_report trip.h5 trip speed.png forces.png accelerations.png brakes.png energy.png solver.png
 grep -q "Energy ledger" trip_report/index.html && pass "trip: energy table" || bad "trip: no energy table"
 check_report sweep_report sweep.h5 sweep histograms.png correlation.png scatter.png layouts.png exceedance.png
 grep -q "Kruskal-Wallis" sweep_report/index.html && pass "sweep: the layout test" || bad "sweep: no Kruskal-Wallis table"

@@ -206,12 +206,18 @@ TEST_F(Hdf5Test, TripFileWriterCommitWritesTheLayout) {
     EXPECT_EQ(f.Shape("/history/coupler_force"), (std::vector<std::uint64_t>{T, n - 1}));
     EXPECT_EQ(f.Shape("/history/coupler_deflection"), (std::vector<std::uint64_t>{T, n - 1}));
     for (const char* p : {"/history/traction_handle", "/history/dynamic_brake_handle", "/history/speed_limit",
-                          "/history/lead_front_position"})
+                          "/history/lead_front_position", "/history/solver_steps"})
       EXPECT_EQ(f.Shape(p), (std::vector<std::uint64_t>{T})) << p;
     EXPECT_EQ(f.ReadAttrString("/history/acceleration", "units"), "m/s^2");
     EXPECT_EQ(f.ReadVector("/history/time").back(), 1.0);
     EXPECT_DOUBLE_EQ(f.ReadVector("/history/lead_front_position").front(), 2000.0);
     EXPECT_DOUBLE_EQ(f.ReadVector("/history/speed_limit").front(), 20.0);
+    // the step counts start at 0, never fall, and end at the trip's total
+    const std::vector<double> steps = f.ReadVector("/history/solver_steps");
+    EXPECT_EQ(steps.front(), 0.0);
+    EXPECT_TRUE(std::is_sorted(steps.begin(), steps.end()));
+    EXPECT_EQ(steps.back(), static_cast<double>(r.summary.steps));
+    EXPECT_EQ(f.ReadAttrString("/history/solver_steps", "units"), "1");
 
     const double residual = f.ReadScalar("/energy/balance_residual");
     EXPECT_TRUE(std::isfinite(residual));
