@@ -182,6 +182,11 @@ std::size_t ChunkRows(std::size_t columns) {
 
 }  // namespace
 
+bool SetHistoryFilters(std::int64_t dcpl) {
+  if (!DeflateAvailable()) return true;  // stored plain, still readable everywhere
+  return H5Pset_shuffle(dcpl) >= 0 && H5Pset_deflate(dcpl, 1) >= 0;
+}
+
 // ---------------------------------------------------------------------------------------
 // H5File
 
@@ -581,7 +586,7 @@ RowAppender::RowAppender(H5File& file, const std::string& path, std::size_t colu
   if (!space.ok()) Fail(file.path(), path, "cannot create dataspace");
   Handle dcpl = Plist(H5Pcreate(H5P_DATASET_CREATE));
   if (!dcpl.ok() || H5Pset_chunk(dcpl.get(), 2, chunk) < 0) Fail(file.path(), path, "cannot set chunking");
-  if (DeflateAvailable() && H5Pset_deflate(dcpl.get(), 4) < 0) Fail(file.path(), path, "cannot set deflate");
+  if (!SetHistoryFilters(dcpl.get())) Fail(file.path(), path, "cannot set the compression filters");
   Handle lcpl = Plist(H5Pcreate(H5P_LINK_CREATE));
   if (!lcpl.ok() || H5Pset_create_intermediate_group(lcpl.get(), 1) < 0)
     Fail(file.path(), path, "cannot create link property list");

@@ -51,7 +51,7 @@ class SeriesAppender {
     if (!space.ok() || !dcpl.ok() || !lcpl.ok() || H5Pset_chunk(dcpl.get(), 1, &chunk) < 0 ||
         H5Pset_create_intermediate_group(lcpl.get(), 1) < 0)
       Fail("cannot set up dataset creation");
-    if (H5Zfilter_avail(H5Z_FILTER_DEFLATE) > 0 && H5Pset_deflate(dcpl.get(), 4) < 0) Fail("cannot set deflate");
+    if (!SetHistoryFilters(dcpl.get())) Fail("cannot set the compression filters");
     Guard dset(H5Dcreate2(file.id(), path_.c_str(), H5T_IEEE_F64LE, space.get(), lcpl.get(), dcpl.get(),
                           H5P_DEFAULT),
                H5Dclose);
