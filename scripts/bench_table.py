@@ -70,12 +70,19 @@ class Trip:
                                                    "curving_resistance", "air_brake", "gravitational", "kinetic",
                                                    "draft_gear")}
 
+    def envelope_errors(self, ref):
+        """Each connection's envelope error against ref: the larger of its draft and buff
+        envelope differences, relative to that connection's peak in ref (1 N at least)."""
+        scale = np.maximum(np.maximum(np.abs(ref.env_max), np.abs(ref.env_min)), 1.0)
+        return np.maximum(np.abs(self.env_max - ref.env_max), np.abs(self.env_min - ref.env_min)) / scale
+
     def errors(self, ref):
         """(peak draft, peak buff, worst connection envelope, worst energy term), relative."""
-        d = abs(self.draft - ref.draft) / ref.draft
-        b = abs(self.buff - ref.buff) / ref.buff
-        scale = np.maximum(np.maximum(np.abs(ref.env_max), np.abs(ref.env_min)), 1.0)
-        env = float(np.max(np.maximum(np.abs(self.env_max - ref.env_max), np.abs(self.env_min - ref.env_min)) / scale))
+        # relative to the reference's peak (1 kN at least, for a trip without buff)
+        d = abs(self.draft - ref.draft) / max(ref.draft, 1e3)
+        b = abs(self.buff - ref.buff) / max(ref.buff, 1e3)
+        env_all = self.envelope_errors(ref)
+        env = float(np.max(env_all)) if env_all.size else 0.0
         big = max(abs(v) for v in ref.energy.values())
         en = max(abs(self.energy[k] - ref.energy[k]) / max(abs(ref.energy[k]), 1e-3 * big) for k in ref.energy)
         return d, b, env, en

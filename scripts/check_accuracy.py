@@ -1,0 +1,202 @@
+#!/usr/bin/python3
+"""How accurate is one haulsim trip? Reruns it with tighter tolerances and reports.
+
+Usage:
+    check_accuracy.py SCENARIO.toml [--set PATH=VALUE ...] [--haulsim PATH]
+                      [--levels N] [--factor F] [--jobs J] [--keep DIR]
+
+The scenario is run as set (with any --set overrides), recording its controls. Then
+the same controls are replayed at tolerances F, F^2, ... times tighter (every one of
+solver.force_tolerance_kN, solver.tolerance_mps and solver.relative_tolerance), so
+the runs differ only in their integration, not in what the driver did. The tightest
+run is the reference. Last, the reference is recomputed with every wagon type 1e-6
+heavier: how far that moves the results is the floor, the conditioning of the trip
+itself, below which no difference means anything (docs/integration.md).
+
+Printed for every run: its steps and wall time; the peak draft and buff forces; and
+against the reference the errors of those peaks, of the worst connection's force
+envelope (relative to that connection's peak; with that connection and the error in
+kN), the largest envelope error of any connection in kN, and the worst energy term.
+
+Only the adaptive rosenbrock2 solver has tolerances; other schemes are refused.
+Exit status: 0 done; 1 a haulsim run failed (its message is shown); 2 bad arguments.
+"""
+import argparse
+import concurrent.futures
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import tomllib
+
+import h5py
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import bench_table  # noqa: E402  (Trip and its error measures)
+
+PROG = "check_accuracy.py"
+TOLERANCES = ("force_tolerance_kN", "tolerance_mps", "relative_tolerance")
+PERTURBATION = 1e-6
+
+
+class Failure(Exception):
+    pass
+
+
+def run_haulsim(cmd):
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wall = time.perf_counter() - t0
+    if p.returncode != 0:
+        raise Failure(f"{' '.join(cmd)}\nexited {p.returncode}:\n{p.stderr.strip()[-3000:]}")
+    return wall, p.stdout
+
+
+def resolved_scenario(hs, scenario, sets):
+    """Every value in force, as haulsim resolves it (--print-config)."""
+    _, out = run_haulsim([hs, "run", scenario] + sets + ["--print-config"])
+    try:
+        return tomllib.loads(out)
+    except tomllib.TOMLDecodeError as e:
+        raise Failure(f"cannot read the configuration haulsim printed: {e}")
+
+
+def wagon_types(trip_path):
+    with h5py.File(trip_path, "r") as f:
+        types = f["train/vehicle_type"].asstr()[:]
+        loco = f["train/is_locomotive"][:]
+    return sorted({t for t, l in zip(types, loco) if not l})
+
+
+def masses(trip_path):
+    with h5py.File(trip_path, "r") as f:
+        return f["train/mass"][:]
+
+
+def pct(x):
+    return f"{100.0 * x:.3f} %"
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
+    ap.add_argument("scenario", help="scenario TOML file")
+    ap.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                    help="override a scenario value, as for haulsim run (repeatable)")
+    ap.add_argument("--haulsim", default=os.path.join(os.path.dirname(HERE), "build", "haulsim"),
+                    help="the haulsim binary (default: build/haulsim of this checkout)")
+    ap.add_argument("--levels", type=int, default=3,
+                    help="runs from the tolerances as set to the reference (default 3, at least 2)")
+    ap.add_argument("--factor", type=float, default=4.0,
+                    help="how much tighter each level is than the one before (default 4, more than 1)")
+    ap.add_argument("--jobs", type=int, default=2, help="runs at once (default 2)")
+    ap.add_argument("--keep", metavar="DIR", help="keep the trip files in DIR (created; must not exist)")
+    a = ap.parse_args(argv)
+    if a.levels < 2:
+        ap.error(f"--levels {a.levels}: allowed: 2 or more")
+    if not a.factor > 1.0:
+        ap.error(f"--factor {a.factor:g}: allowed: more than 1")
+    if a.jobs < 1:
+        ap.error(f"--jobs {a.jobs}: allowed: 1 or more")
+    if not os.path.isfile(a.haulsim):
+        ap.error(f"--haulsim {a.haulsim}: no such file (build first: cmake --build build)")
+    if a.keep and os.path.exists(a.keep):
+        ap.error(f"--keep {a.keep}: already exists (allowed: a new directory)")
+    sets = [x for s in a.set for x in ("--set", s)]
+
+    tmp = tempfile.mkdtemp(prefix="haulsim_accuracy.")
+    try:
+        cfg = resolved_scenario(a.haulsim, a.scenario, sets)
+        sol = cfg.get("solver", {})
+        if sol.get("scheme", "rosenbrock2") != "rosenbrock2" or not sol.get("adaptive", True):
+            raise Failure(f"{a.scenario}: solver.scheme = {sol.get('scheme')!r}, adaptive = {sol.get('adaptive')}: "
+                          "only the adaptive rosenbrock2 solver has tolerances to tighten")
+        base = {k: float(sol[k]) for k in TOLERANCES}
+
+        # the run as set, recording its controls
+        controls = os.path.join(tmp, "controls.csv")
+        first = os.path.join(tmp, "level0.h5")
+        wall0, _ = run_haulsim([a.haulsim, "run", a.scenario, "-o", first, "-q"] + sets +
+                               ["--record-controls", controls])
+        replay = ["--set", "driving.mode=schedule", "--set", f'driving.schedule_file="{controls}"']
+
+        def tightened(k):
+            return [x for key in TOLERANCES for x in ("--set", f"solver.{key}={base[key] / a.factor ** k:.17g}")]
+
+        jobs = []  # (label, path, extra arguments)
+        for k in range(1, a.levels):
+            jobs.append((k, os.path.join(tmp, f"level{k}.h5"), tightened(k)))
+        ref_k = a.levels - 1
+        pert = []
+        for t in wagon_types(first):
+            m = cfg.get("vehicle_types", {}).get(t, {}).get("mass_t")
+            if m is not None:
+                pert += ["--set", f"vehicle_types.{t}.mass_t={float(m) * (1.0 + PERTURBATION):.17g}"]
+        if pert:
+            jobs.append(("floor", os.path.join(tmp, "floor.h5"), tightened(ref_k) + pert))
+
+        walls = {0: wall0}
+        with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as ex:
+            futs = {ex.submit(run_haulsim, [a.haulsim, "run", a.scenario, "-o", path, "-q"] + sets + replay + extra):
+                    label for label, path, extra in jobs}
+            for fut in concurrent.futures.as_completed(futs):
+                walls[futs[fut]] = fut.result()[0]
+
+        trips = {0: bench_table.Trip(first)}
+        for label, path, _ in jobs:
+            trips[label] = bench_table.Trip(path)
+        floor_ok = "floor" in trips and not np.array_equal(masses(os.path.join(tmp, "floor.h5")), masses(first))
+        ref = trips[ref_k]
+
+        print(f"{PROG}: {a.scenario}, {trips[0].time:g} s simulated, controls of the first run replayed in the others")
+        print("tolerances as set: " + ", ".join(f"solver.{k} = {base[k]:g}" for k in TOLERANCES))
+        print()
+        head = f"{'run':32s} {'steps':>10s} {'wall':>8s} {'draft kN':>9s} {'buff kN':>9s}   " \
+               f"{'errors: draft':>13s} {'buff':>9s} {'envelope':>9s} {'(conn':>6s} {'kN)':>7s} " \
+               f"{'max kN':>7s} {'energy':>9s}"
+        print(head)
+        rows = [(k, f"tolerances / {a.factor ** k:g}" + (" (as set)" if k == 0 else "") +
+                 (" = reference" if k == ref_k else "")) for k in range(a.levels)]
+        if floor_ok:
+            rows.append(("floor", f"reference, wagons {PERTURBATION:g} heavier"))
+        for label, name in rows:
+            t = trips[label]
+            line = f"{name:32s} {t.steps:10d} {walls[label]:7.2f}s {t.draft / 1e3:9.1f} {t.buff / 1e3:9.1f}   "
+            if label == ref_k:
+                line += f"{'':>13s}"
+            else:
+                d, b, env, en = t.errors(ref)
+                e_rel = t.envelope_errors(ref)
+                e_abs = np.maximum(np.abs(t.env_max - ref.env_max), np.abs(t.env_min - ref.env_min)) / 1e3
+                worst = int(np.argmax(e_rel)) if e_rel.size else -1
+                w_kN = e_abs[worst] if e_rel.size else 0.0
+                line += f"{pct(d):>13s} {pct(b):>9s} {pct(env):>9s} {worst:6d} {w_kN:7.1f} " \
+                        f"{(np.max(e_abs) if e_abs.size else 0.0):7.1f} {pct(en):>9s}"
+            print(line)
+        print()
+        d, b, env, en = trips[0].errors(ref)
+        print(f"As set, against the reference: peak draft {pct(d)}, peak buff {pct(b)}, worst envelope {pct(env)}, "
+              f"energy {pct(en)}.")
+        if floor_ok:
+            fd, fb, fenv, fen = trips["floor"].errors(ref)
+            print(f"The floor (the reference moved by wagons {PERTURBATION:g} heavier): peak draft {pct(fd)}, "
+                  f"peak buff {pct(fb)}, worst envelope {pct(fenv)}, energy {pct(fen)}.")
+            print("Errors at or below the floor are within what the trip itself can tell apart.")
+        else:
+            print("No floor: the scenario has no wagon type whose mass could be perturbed.")
+        if a.keep:
+            shutil.copytree(tmp, a.keep)
+            print(f"trip files kept in {a.keep}")
+    except Failure as e:
+        print(f"{PROG}: error: {e}", file=sys.stderr)
+        return 1
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

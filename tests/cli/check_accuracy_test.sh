@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# scripts/check_accuracy.py on the DP emergency stop (55 s): the table of its runs, the
+# errors as printed recomputed from the kept trip files, the floor, and the refusals
+# (bad arguments exit 2, a failed run or a scheme without tolerances exit 1, each
+# naming what is wrong).
+# Usage: check_accuracy_test.sh HAULSIM SOURCE_DIR
+set -uo pipefail
+HS=$1
+SRC=$2
+PY=/usr/bin/python3
+if ! "$PY" -c "import h5py, numpy, tomllib" 2>/dev/null; then
+  echo "SKIP: $PY lacks h5py, numpy or tomllib"; exit 0
+fi
+fail=0
+pass() { echo "ok: $1"; }
+bad() { echo "FAIL: $1"; fail=1; }
+TMP=$(mktemp -d); trap 'rm -rf "$TMP"' EXIT
+CA="$SRC/scripts/check_accuracy.py"
+SC="$SRC/studies/emergency_stop/dp.toml"
+
+"$PY" "$CA" "$SC" --haulsim "$HS" --keep "$TMP/keep" > "$TMP/out.txt" 2> "$TMP/err.txt"
+rc=$?
+[ $rc -eq 0 ] && pass "exit 0" || { bad "exit $rc"; cat "$TMP/out.txt" "$TMP/err.txt"; exit 1; }
+cat "$TMP/out.txt"
+for row in "tolerances / 1 (as set)" "tolerances / 4 " "tolerances / 16 = reference" "reference, wagons 1e-06 heavier"; do
+  grep -qF "$row" "$TMP/out.txt" && pass "row: $row" || bad "no row '$row'"
+done
+for f in level0 level1 level2 floor; do
+  [ -s "$TMP/keep/$f.h5" ] && pass "kept $f.h5" || bad "no kept $f.h5"
+done
+# the printed errors of the run as set, recomputed here from the files
+"$PY" - "$TMP/keep" "$TMP/out.txt" << 'PYEOF' || fail=1
+import sys, h5py, numpy as np
+keep, out = sys.argv[1], open(sys.argv[2]).read()
+def peaks(p):
+    with h5py.File(p) as f:
+        s = f["summary"]
+        return (float(s["max_draft_force"][()]), float(s["max_buff_force"][()]),
+                f["envelopes/connection_max_force"][:], f["envelopes/connection_min_force"][:],
+                int(s["steps"][()]), f["controls/traction"][:], f["controls/time"][:])
+a, r = peaks(f"{keep}/level0.h5"), peaks(f"{keep}/level2.h5")
+d = 100 * abs(a[0] - r[0]) / r[0]
+scale = np.maximum(np.maximum(np.abs(r[2]), np.abs(r[3])), 1.0)
+env = np.maximum(np.abs(a[2] - r[2]), np.abs(a[3] - r[3])) / scale
+line = next(l for l in out.splitlines() if l.startswith("tolerances / 1 (as set)"))
+cols = line.split()
+want = [f"{d:.3f}", f"{100 * env.max():.3f}", str(int(np.argmax(env)))]
+ok = True
+for w in want:
+    if w not in cols:
+        print(f"FAIL: {w} not in the printed row: {line}"); ok = False
+if not (a[4] < r[4]):
+    print(f"FAIL: the tighter reference took {r[4]} steps, not more than {a[4]}"); ok = False
+# the reference replayed the first run's controls
+if not (np.array_equal(a[5], r[5]) and np.array_equal(a[6], r[6])):
+    print("FAIL: the reference's controls differ from the first run's"); ok = False
+print("ok: printed errors match the files (draft %s %%, envelope %s %% at connection %s)" % tuple(want) if ok else "")
+sys.exit(0 if ok else 1)
+PYEOF
+grep -q "^The floor" "$TMP/out.txt" && pass "floor line" || bad "no floor line"
+
+# refusals
+"$PY" "$CA" "$SC" --haulsim "$HS" --levels 1 > /dev/null 2> "$TMP/e1.txt"; rc=$?
+[ $rc -eq 2 ] && grep -q -- "--levels 1" "$TMP/e1.txt" && pass "--levels 1 refused (exit 2)" \
+  || { bad "--levels 1: exit $rc"; cat "$TMP/e1.txt"; }
+"$PY" "$CA" "$SC" --haulsim "$HS" --keep "$TMP/keep" > /dev/null 2> "$TMP/e2.txt"; rc=$?
+[ $rc -eq 2 ] && grep -q "already exists" "$TMP/e2.txt" && pass "--keep of an existing directory refused" \
+  || { bad "--keep existing: exit $rc"; cat "$TMP/e2.txt"; }
+"$PY" "$CA" "$TMP/missing.toml" --haulsim "$HS" > /dev/null 2> "$TMP/e3.txt"; rc=$?
+[ $rc -eq 1 ] && grep -q "missing.toml" "$TMP/e3.txt" && pass "a missing scenario: exit 1, named" \
+  || { bad "missing scenario: exit $rc"; cat "$TMP/e3.txt"; }
+"$PY" "$CA" "$SC" --haulsim "$HS" --set 'solver.scheme="rk4"' > /dev/null 2> "$TMP/e4.txt"; rc=$?
+[ $rc -eq 1 ] && grep -q "only the adaptive rosenbrock2" "$TMP/e4.txt" && pass "rk4 refused: no tolerances" \
+  || { bad "rk4: exit $rc"; cat "$TMP/e4.txt"; }
+exit $fail
