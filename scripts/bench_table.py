@@ -12,7 +12,8 @@ practice of LTD codes. Rows:
     and the reference (rosenbrock2 at 0.01 kN and 1e-6 m/s, cached in
     build/bench_cache), with the floor: the reference recomputed with every wagon
     1e-6 heavier;
-  - the whole trip with the default solver (wall time);
+  - the whole trip with the default solver (wall time), against a reference with
+    tolerances 16 times tighter replaying its controls, and that reference's floor;
   - sweep throughput with 1 and 2 threads, and the parallel efficiency;
   - peak resident memory of a 1,000-run and a 10,000-run scalar sweep.
 
@@ -158,13 +159,44 @@ def main():
           "  recomputed with every wagon 1e-6 heavier: differences of that size are the trip's own sensitivity")
 
     if not a.quick:
+        # the whole trip, recording its controls (a replay is bit-identical to the run),
+        # against a reference with tolerances 16 times tighter replaying them, and its
+        # floor (as scripts/check_accuracy.py does); both cached by binary time
+        whole_ctl = os.path.join(tmp, "whole_controls.csv")
         walls = []
         for _ in range(a.runs):
-            w, _p = run([hs, "run", TRIP, "-o", os.path.join(tmp, "whole.h5"), "-q"])
+            w, _p = run([hs, "run", TRIP, "-o", os.path.join(tmp, "whole.h5"), "-q", "--record-controls", whole_ctl])
             walls.append(w)
         whole = Trip(os.path.join(tmp, "whole.h5"))
-        print(f"\nwhole case-study trip, default solver: median {statistics.median(walls):.2f} s wall "
-              f"for {whole.time:.0f} s simulated ({whole.steps} steps, {whole.time / statistics.median(walls):.0f}x real time)")
+        whole_replay = ["--set", "driving.mode=schedule", "--set", f'driving.schedule_file="{whole_ctl}"']
+        tight16 = ["--set", "solver.force_tolerance_kN=0.0625", "--set", "solver.tolerance_mps=6.25e-6",
+                   "--set", "solver.relative_tolerance=6.25e-6"]
+        pending, whole_refs = [], {}
+        for name, extra in (("reference", []), ("perturbed", ["--set", "vehicle_types.C80.mass_t=100.0001"])):
+            path = os.path.join(cache, f"whole_{name}_{stamp}.h5")
+            whole_refs[name] = path
+            if not os.path.exists(path):
+                print(f"bench: computing the whole trip's {name} (once)...", file=sys.stderr)
+                part = path + ".partial.h5"
+                pending.append((subprocess.Popen([hs, "run", TRIP, "-o", part, "-q"] + whole_replay + tight16 + extra,
+                                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True),
+                                part, path))
+        for proc, part, path in pending:  # the two references side by side, before any timing below
+            _out, err = proc.communicate()
+            if proc.returncode != 0:
+                sys.exit(f"bench: the whole trip's reference exited {proc.returncode}:\n{err[-2000:]}")
+            os.replace(part, path)
+        wref, wpert = Trip(whole_refs["reference"]), Trip(whole_refs["perturbed"])
+        med = statistics.median(walls)
+        print(f"\nwhole case-study trip, default solver: median {med:.2f} s wall "
+              f"for {whole.time:.0f} s simulated ({whole.steps} steps, {whole.time / med:.0f}x real time, "
+              f"{whole.steps * whole.n / med:.3e} vehicle-steps/s)")
+        d, b, env, en = whole.errors(wref)
+        fd, fb, fenv, fen = wpert.errors(wref)
+        print(f"  against a reference 16 times tighter ({wref.steps} steps, its controls replayed): peak draft "
+              f"{pct(d)}, peak buff {pct(b)}, worst envelope {pct(env)}, energy {pct(en)}\n"
+              f"  floor (that reference, wagons +1e-6): peak draft {pct(fd)}, peak buff {pct(fb)}, "
+              f"worst envelope {pct(fenv)}, energy {pct(fen)}")
 
     # sweep throughput with 1 and 2 threads
     study = os.path.join(tmp, "threads.toml")
