@@ -84,7 +84,8 @@ class Trip:
         b = abs(self.buff - ref.buff) / max(ref.buff, 1e3)
         env_all = self.envelope_errors(ref)
         env = float(np.max(env_all)) if env_all.size else 0.0
-        big = max(abs(v) for v in ref.energy.values())
+        # each term relative to itself, or to 1e-3 of the largest term when smaller (1 J at least)
+        big = max(max(abs(v) for v in ref.energy.values()), 1e3)
         en = max(abs(self.energy[k] - ref.energy[k]) / max(abs(ref.energy[k]), 1e-3 * big) for k in ref.energy)
         return d, b, env, en
 

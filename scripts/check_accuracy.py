@@ -11,7 +11,9 @@ solver.force_tolerance_kN, solver.tolerance_mps and solver.relative_tolerance), 
 the runs differ only in their integration, not in what the driver did. The tightest
 run is the reference. Last, the reference is recomputed with every wagon type 1e-6
 heavier: how far that moves the results is the floor, the conditioning of the trip
-itself, below which no difference means anything (docs/integration.md).
+itself, below which no difference means anything (docs/integration.md). The run as set
+is also repeated with the wagons 1e-6 heavier: how far that moves it shows whether its
+error is a bias or a draw of the trip's sensitivity at that tolerance.
 
 Printed for every run: its steps and wall time; the peak draft and buff forces; and
 against the reference the errors of those peaks, of the worst connection's force
@@ -137,6 +139,7 @@ def main(argv=None):
                 pert += ["--set", f"vehicle_types.{t}.mass_t={float(m) * (1.0 + PERTURBATION):.17g}"]
         if pert:
             jobs.append(("floor", os.path.join(tmp, "floor.h5"), tightened(ref_k) + pert))
+            jobs.append(("moved", os.path.join(tmp, "moved.h5"), pert))
 
         walls = {0: wall0}
         with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as ex:
@@ -149,6 +152,8 @@ def main(argv=None):
         for label, path, _ in jobs:
             trips[label] = bench_table.Trip(path)
         floor_ok = "floor" in trips and not np.array_equal(masses(os.path.join(tmp, "floor.h5")), masses(first))
+        if not floor_ok:
+            trips.pop("moved", None)
         ref = trips[ref_k]
 
         print(f"{PROG}: {a.scenario}, {trips[0].time:g} s simulated, controls of the first run replayed in the others")
@@ -162,6 +167,7 @@ def main(argv=None):
                  (" = reference" if k == ref_k else "")) for k in range(a.levels)]
         if floor_ok:
             rows.append(("floor", f"reference, wagons {PERTURBATION:g} heavier"))
+            rows.append(("moved", f"as set, wagons {PERTURBATION:g} heavier"))
         for label, name in rows:
             t = trips[label]
             line = f"{name:32s} {t.steps:10d} {walls[label]:7.2f}s {t.draft / 1e3:9.1f} {t.buff / 1e3:9.1f}   "
@@ -184,7 +190,13 @@ def main(argv=None):
             fd, fb, fenv, fen = trips["floor"].errors(ref)
             print(f"The floor (the reference moved by wagons {PERTURBATION:g} heavier): peak draft {pct(fd)}, "
                   f"peak buff {pct(fb)}, worst envelope {pct(fenv)}, energy {pct(fen)}.")
-            print("Errors at or below the floor are within what the trip itself can tell apart.")
+            md, mb, menv, men = trips["moved"].errors(trips[0])
+            print(f"The run as set moved by: peak draft {pct(md)}, peak buff {pct(mb)}, worst envelope {pct(menv)}, "
+                  f"energy {pct(men)}, with its wagons {PERTURBATION:g} heavier.")
+            print("Errors at or below the floor are within what the trip itself can tell apart. Where the run as set\n"
+                  "moves as far under that change as its error against the reference, its error is the trip's\n"
+                  "sensitivity at that tolerance (a draw, not a bias), and no single run at that tolerance can\n"
+                  "do better; the spread of a few such runs shows it.")
         else:
             print("No floor: the scenario has no wagon type whose mass could be perturbed.")
         if a.keep:

@@ -22,10 +22,11 @@ SC="$SRC/studies/emergency_stop/dp.toml"
 rc=$?
 [ $rc -eq 0 ] && pass "exit 0" || { bad "exit $rc"; cat "$TMP/out.txt" "$TMP/err.txt"; exit 1; }
 cat "$TMP/out.txt"
-for row in "tolerances / 1 (as set)" "tolerances / 4 " "tolerances / 16 = reference" "reference, wagons 1e-06 heavier"; do
+for row in "tolerances / 1 (as set)" "tolerances / 4 " "tolerances / 16 = reference" "reference, wagons 1e-06 heavier" \
+           "as set, wagons 1e-06 heavier"; do
   grep -qF "$row" "$TMP/out.txt" && pass "row: $row" || bad "no row '$row'"
 done
-for f in level0 level1 level2 floor; do
+for f in level0 level1 level2 floor moved; do
   [ -s "$TMP/keep/$f.h5" ] && pass "kept $f.h5" || bad "no kept $f.h5"
 done
 # the printed errors of the run as set, recomputed here from the files
@@ -58,6 +59,7 @@ print("ok: printed errors match the files (draft %s %%, envelope %s %% at connec
 sys.exit(0 if ok else 1)
 PYEOF
 grep -q "^The floor" "$TMP/out.txt" && pass "floor line" || bad "no floor line"
+grep -q "^The run as set moved by" "$TMP/out.txt" && pass "the run as set, perturbed" || bad "no line on the run as set perturbed"
 
 # refusals
 "$PY" "$CA" "$SC" --haulsim "$HS" --levels 1 > /dev/null 2> "$TMP/e1.txt"; rc=$?
