@@ -129,27 +129,29 @@ def main():
         refs[name] = Trip(path)
     ref = refs["reference"]
 
-    def timed(label, extra, runs):
-        walls = []
-        out = os.path.join(tmp, "t.h5")
-        for _ in range(runs):
-            w, _p = run([hs, "run", TRIP, "-o", out, "-q"] + replay + extra)
-            walls.append(w)
-        return label, statistics.median(walls), Trip(out)
-
-    cases = [timed("default (rosenbrock2, 1 kN, 1e-4 m/s)", [], a.runs),
-             timed("RK4, fixed 1 ms (baseline)", ["--set", "solver.scheme=rk4", "--set", "solver.adaptive=false",
-                                                  "--set", "solver.step_s=0.001", "--set", "solver.min_step_s=1e-6"], 1)]
-    base_wall = cases[1][1]
-    print(f"\nhaulsim speed and accuracy ({os.cpu_count()} cores; medians of {a.runs} runs where repeated; "
+    # the default and the RK4 baseline alternate, run by run, so that a change of the
+    # machine's speed falls on both alike; the speed-up is the median of the pairs'
+    # ratios, each pair measured back to back
+    solvers = [("default (rosenbrock2, 1 kN, 1e-4 m/s)", []),
+               ("RK4, fixed 1 ms (baseline)", ["--set", "solver.scheme=rk4", "--set", "solver.adaptive=false",
+                                               "--set", "solver.step_s=0.001", "--set", "solver.min_step_s=1e-6"])]
+    seg_walls = [[] for _ in solvers]
+    seg_out = [os.path.join(tmp, f"t{k}.h5") for k in range(len(solvers))]
+    for _ in range(a.runs):
+        for k, (_label, extra) in enumerate(solvers):
+            w, _p = run([hs, "run", TRIP, "-o", seg_out[k], "-q"] + replay + extra)
+            seg_walls[k].append(w)
+    cases = [(label, statistics.median(seg_walls[k]), Trip(seg_out[k])) for k, (label, _e) in enumerate(solvers)]
+    speedup = [statistics.median(rk / w for w, rk in zip(seg_walls[k], seg_walls[1])) for k in range(len(solvers))]
+    print(f"\nhaulsim speed and accuracy ({os.cpu_count()} cores; medians of {a.runs} runs; "
           f"case-study trip, first {a.segment:g} s, recorded controls replayed)\n")
     hdr = (f"{'solver':34s} {'wall s':>8s} {'sim s/wall s':>12s} {'vs RK4':>8s} {'steps':>9s} {'veh-steps/s':>12s} "
            f"{'peak draft':>11s} {'peak buff':>11s} {'worst env.':>11s} {'energy':>10s}")
     print(hdr)
     print("-" * len(hdr))
-    for label, wall, t in cases:
+    for (label, wall, t), up in zip(cases, speedup):
         d, b, env, en = t.errors(ref)
-        print(f"{label:34s} {wall:8.2f} {t.time / wall:12.0f} {base_wall / wall:7.1f}x {t.steps:9d} "
+        print(f"{label:34s} {wall:8.2f} {t.time / wall:12.0f} {up:7.1f}x {t.steps:9d} "
               f"{t.steps * t.n / wall:12.3e} {pct(d):>11s} {pct(b):>11s} {pct(env):>11s} {pct(en):>10s}")
     d, b, env, en = refs["perturbed"].errors(ref)
     print(f"{'reference (0.01 kN, 1e-6 m/s)':34s} {'':8s} {'':12s} {'':8s} {ref.steps:9d}")
@@ -157,7 +159,9 @@ def main():
           f"{pct(d):>11s} {pct(b):>11s} {pct(env):>11s} {pct(en):>10s}")
     print("  errors against the reference: peak draft and buff force, the worst connection's force envelope"
           " (relative to that connection's peak), the worst energy term; the floor row is the reference\n"
-          "  recomputed with every wagon 1e-6 heavier: differences of that size are the trip's own sensitivity")
+          "  recomputed with every wagon 1e-6 heavier: differences of that size are the trip's own sensitivity\n"
+          "  vs RK4: the median of the runs' back-to-back ratios (" +
+          ", ".join(f"{rk / w:.1f}x" for w, rk in zip(seg_walls[0], seg_walls[1])) + ")")
 
     if not a.quick:
         # the whole trip, recording its controls (a replay is bit-identical to the run),
