@@ -3,7 +3,7 @@
 
 Usage:
     check_accuracy.py SCENARIO.toml [--set PATH=VALUE ...] [--haulsim PATH]
-                      [--levels N] [--factor F] [--jobs J] [--keep DIR]
+                      [--levels N] [--factor F] [--spread K] [--jobs J] [--keep DIR]
 
 The scenario is run as set (with any --set overrides), recording its controls. Then
 the same controls are replayed at tolerances F, F^2, ... times tighter (every one of
@@ -13,7 +13,9 @@ run is the reference. Last, the reference is recomputed with every wagon type 1e
 heavier: how far that moves the results is the floor, the conditioning of the trip
 itself, below which no difference means anything (docs/integration.md). The run as set
 is also repeated with the wagons 1e-6 heavier: how far that moves it shows whether its
-error is a bias or a draw of the trip's sensitivity at that tolerance.
+error is a bias or a draw of the trip's sensitivity at that tolerance. With --spread K
+it is repeated K times (wagons 1e-6 to K x 1e-6 heavier), and the spread of its peaks is
+printed: the band a single run at that tolerance falls in.
 
 Printed for every run: its steps and wall time; the peak draft and buff forces; and
 against the reference the errors of those peaks, of the worst connection's force
@@ -94,6 +96,9 @@ def main(argv=None):
                     help="runs from the tolerances as set to the reference (default 3, at least 2)")
     ap.add_argument("--factor", type=float, default=4.0,
                     help="how much tighter each level is than the one before (default 4, more than 1)")
+    ap.add_argument("--spread", type=int, default=1, metavar="K",
+                    help="repeat the run as set with the wagons 1e-6, 2e-6, ..., K x 1e-6 heavier and print the "
+                         "spread of its peaks (default 1: one such run; 2 or more for the spread)")
     ap.add_argument("--jobs", type=int, default=2, help="runs at once (default 2)")
     ap.add_argument("--keep", metavar="DIR", help="keep the trip files in DIR (created; must not exist)")
     a = ap.parse_args(argv)
@@ -101,6 +106,8 @@ def main(argv=None):
         ap.error(f"--levels {a.levels}: allowed: 2 or more")
     if not a.factor > 1.0:
         ap.error(f"--factor {a.factor:g}: allowed: more than 1")
+    if not 1 <= a.spread <= 100:
+        ap.error(f"--spread {a.spread}: allowed: 1 to 100")
     if a.jobs < 1:
         ap.error(f"--jobs {a.jobs}: allowed: 1 or more")
     if not os.path.isfile(a.haulsim):
@@ -132,14 +139,21 @@ def main(argv=None):
         for k in range(1, a.levels):
             jobs.append((k, os.path.join(tmp, f"level{k}.h5"), tightened(k)))
         ref_k = a.levels - 1
-        pert = []
-        for t in wagon_types(first):
-            m = cfg.get("vehicle_types", {}).get(t, {}).get("mass_t")
-            if m is not None:
-                pert += ["--set", f"vehicle_types.{t}.mass_t={float(m) * (1.0 + PERTURBATION):.17g}"]
+        def perturbed(k):
+            """Every wagon type k PERTURBATION heavier ([] when the scenario has none)."""
+            out = []
+            for t in wagon_types(first):
+                m = cfg.get("vehicle_types", {}).get(t, {}).get("mass_t")
+                if m is not None:
+                    out += ["--set", f"vehicle_types.{t}.mass_t={float(m) * (1.0 + k * PERTURBATION):.17g}"]
+            return out
+
+        pert = perturbed(1)
         if pert:
             jobs.append(("floor", os.path.join(tmp, "floor.h5"), tightened(ref_k) + pert))
             jobs.append(("moved", os.path.join(tmp, "moved.h5"), pert))
+            for k in range(2, a.spread + 1):
+                jobs.append((f"moved{k}", os.path.join(tmp, f"moved{k}.h5"), perturbed(k)))
 
         walls = {0: wall0}
         with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as ex:
@@ -153,7 +167,8 @@ def main(argv=None):
             trips[label] = bench_table.Trip(path)
         floor_ok = "floor" in trips and not np.array_equal(masses(os.path.join(tmp, "floor.h5")), masses(first))
         if not floor_ok:
-            trips.pop("moved", None)
+            for label in [x for x in trips if isinstance(x, str) and x.startswith("moved")]:
+                trips.pop(label)
         ref = trips[ref_k]
 
         print(f"{PROG}: {a.scenario}, {trips[0].time:g} s simulated, controls of the first run replayed in the others")
@@ -193,10 +208,21 @@ def main(argv=None):
             md, mb, menv, men = trips["moved"].errors(trips[0])
             print(f"The run as set moved by: peak draft {pct(md)}, peak buff {pct(mb)}, worst envelope {pct(menv)}, "
                   f"energy {pct(men)}, with its wagons {PERTURBATION:g} heavier.")
+            if a.spread >= 2:
+                ens = [trips[0], trips["moved"]] + [trips[f"moved{k}"] for k in range(2, a.spread + 1)]
+                dr = np.array([t.draft for t in ens]) / 1e3
+                bu = np.array([t.buff for t in ens]) / 1e3
+                emax = np.array([t.env_max for t in ens]) / 1e3
+                emin = np.array([t.env_min for t in ens]) / 1e3
+                band = np.max(np.maximum(emax.max(0) - emax.min(0), emin.max(0) - emin.min(0))) if emax.size else 0.0
+                print(f"Spread of the run as set over {len(ens)} runs (wagons 0 to {a.spread * PERTURBATION:g} heavier): "
+                      f"peak draft {dr.min():.1f} to {dr.max():.1f} kN (median {np.median(dr):.1f}), peak buff "
+                      f"{bu.min():.1f} to {bu.max():.1f} kN (median {np.median(bu):.1f}); the widest connection "
+                      f"envelope band {band:.1f} kN; reference: {ref.draft / 1e3:.1f} and {ref.buff / 1e3:.1f} kN.")
             print("Errors at or below the floor are within what the trip itself can tell apart. Where the run as set\n"
-                  "moves as far under that change as its error against the reference, its error is the trip's\n"
-                  "sensitivity at that tolerance (a draw, not a bias), and no single run at that tolerance can\n"
-                  "do better; the spread of a few such runs shows it.")
+                  "moves as far under that change as its error against the reference, its error is largely the\n"
+                  "trip's sensitivity at that tolerance (a draw). --spread K shows the band such runs fall in; a\n"
+                  "band whose median misses the reference shows a bias as well.")
         else:
             print("No floor: the scenario has no wagon type whose mass could be perturbed.")
         if a.keep:

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # scripts/check_accuracy.py on the DP emergency stop (55 s): the table of its runs, the
-# errors as printed recomputed from the kept trip files, the floor, and the refusals
+# errors as printed recomputed from the kept trip files, the floor, the --spread band,
+# and the refusals
 # (bad arguments exit 2, a failed run or a scheme without tolerances exit 1, each
 # naming what is wrong).
 # Usage: check_accuracy_test.sh HAULSIM SOURCE_DIR
@@ -61,10 +62,30 @@ PYEOF
 grep -q "^The floor" "$TMP/out.txt" && pass "floor line" || bad "no floor line"
 grep -q "^The run as set moved by" "$TMP/out.txt" && pass "the run as set, perturbed" || bad "no line on the run as set perturbed"
 
+# --spread: the band over the run as set and two perturbed twins, recomputed here
+"$PY" "$CA" "$SC" --haulsim "$HS" --levels 2 --spread 3 --keep "$TMP/spread" > "$TMP/sp.txt" 2>&1 \
+  || { bad "--spread 3 exited non-zero"; cat "$TMP/sp.txt"; }
+"$PY" - "$TMP/spread" "$TMP/sp.txt" << 'PYEOF' || fail=1
+import sys, h5py
+keep, out = sys.argv[1], open(sys.argv[2]).read()
+drafts = [float(h5py.File(f"{keep}/{n}.h5")["summary/max_draft_force"][()]) / 1e3
+          for n in ("level0", "moved", "moved2", "moved3")]
+line = next((l for l in out.splitlines() if l.startswith("Spread of the run as set over 4 runs")), None)
+if line is None:
+    print("FAIL: no spread line over 4 runs:\n" + out); sys.exit(1)
+want = f"peak draft {min(drafts):.1f} to {max(drafts):.1f} kN"
+if want not in line:
+    print(f"FAIL: '{want}' not in: {line}"); sys.exit(1)
+print(f"ok: the spread line matches the files ({want})")
+PYEOF
+
 # refusals
 "$PY" "$CA" "$SC" --haulsim "$HS" --levels 1 > /dev/null 2> "$TMP/e1.txt"; rc=$?
 [ $rc -eq 2 ] && grep -q -- "--levels 1" "$TMP/e1.txt" && pass "--levels 1 refused (exit 2)" \
   || { bad "--levels 1: exit $rc"; cat "$TMP/e1.txt"; }
+"$PY" "$CA" "$SC" --haulsim "$HS" --spread 0 > /dev/null 2> "$TMP/e5.txt"; rc=$?
+[ $rc -eq 2 ] && grep -q -- "--spread 0" "$TMP/e5.txt" && pass "--spread 0 refused (exit 2)" \
+  || { bad "--spread 0: exit $rc"; cat "$TMP/e5.txt"; }
 "$PY" "$CA" "$SC" --haulsim "$HS" --keep "$TMP/keep" > /dev/null 2> "$TMP/e2.txt"; rc=$?
 [ $rc -eq 2 ] && grep -q "already exists" "$TMP/e2.txt" && pass "--keep of an existing directory refused" \
   || { bad "--keep existing: exit $rc"; cat "$TMP/e2.txt"; }
