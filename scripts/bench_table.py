@@ -71,11 +71,16 @@ class Trip:
                                                    "curving_resistance", "air_brake", "gravitational", "kinetic",
                                                    "draft_gear")}
 
+    def envelope_differences(self, ref):
+        """Each connection's envelope difference from ref (N): the larger of its draft and
+        buff envelope differences."""
+        return np.maximum(np.abs(self.env_max - ref.env_max), np.abs(self.env_min - ref.env_min))
+
     def envelope_errors(self, ref):
-        """Each connection's envelope error against ref: the larger of its draft and buff
-        envelope differences, relative to that connection's peak in ref (1 N at least)."""
+        """Each connection's envelope error against ref: envelope_differences relative to
+        that connection's peak in ref (1 N at least)."""
         scale = np.maximum(np.maximum(np.abs(ref.env_max), np.abs(ref.env_min)), 1.0)
-        return np.maximum(np.abs(self.env_max - ref.env_max), np.abs(self.env_min - ref.env_min)) / scale
+        return self.envelope_differences(ref) / scale
 
     def errors(self, ref):
         """(peak draft, peak buff, worst connection envelope, worst energy term), relative."""
@@ -180,17 +185,14 @@ def main():
         for name, extra in (("reference", []), ("perturbed", ["--set", "vehicle_types.C80.mass_t=100.0001"])):
             path = os.path.join(cache, f"whole_{name}_{stamp}.h5")
             whole_refs[name] = path
-            if not os.path.exists(path):
+            if not os.path.exists(path):  # haulsim writes it whole or not at all
                 print(f"bench: computing the whole trip's {name} (once)...", file=sys.stderr)
-                part = path + ".partial.h5"
-                pending.append((subprocess.Popen([hs, "run", TRIP, "-o", part, "-q"] + whole_replay + tight16 + extra,
-                                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True),
-                                part, path))
-        for proc, part, path in pending:  # the two references side by side, before any timing below
+                pending.append(subprocess.Popen([hs, "run", TRIP, "-o", path, "-q"] + whole_replay + tight16 + extra,
+                                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True))
+        for proc in pending:  # the two references side by side, before any timing below
             _out, err = proc.communicate()
             if proc.returncode != 0:
                 sys.exit(f"bench: the whole trip's reference exited {proc.returncode}:\n{err[-2000:]}")
-            os.replace(part, path)
         wref, wpert = Trip(whole_refs["reference"]), Trip(whole_refs["perturbed"])
         med = statistics.median(walls)
         print(f"\nwhole case-study trip, default solver: median {med:.2f} s wall "

@@ -139,14 +139,13 @@ def main(argv=None):
         for k in range(1, a.levels):
             jobs.append((k, os.path.join(tmp, f"level{k}.h5"), tightened(k)))
         ref_k = a.levels - 1
+        wagon_mass_t = {t: float(m) for t in wagon_types(first)
+                        if (m := cfg.get("vehicle_types", {}).get(t, {}).get("mass_t")) is not None}
+
         def perturbed(k):
             """Every wagon type k PERTURBATION heavier ([] when the scenario has none)."""
-            out = []
-            for t in wagon_types(first):
-                m = cfg.get("vehicle_types", {}).get(t, {}).get("mass_t")
-                if m is not None:
-                    out += ["--set", f"vehicle_types.{t}.mass_t={float(m) * (1.0 + k * PERTURBATION):.17g}"]
-            return out
+            return [x for t, m in wagon_mass_t.items()
+                    for x in ("--set", f"vehicle_types.{t}.mass_t={m * (1.0 + k * PERTURBATION):.17g}")]
 
         pert = perturbed(1)
         if pert:
@@ -191,7 +190,7 @@ def main(argv=None):
             else:
                 d, b, env, en = t.errors(ref)
                 e_rel = t.envelope_errors(ref)
-                e_abs = np.maximum(np.abs(t.env_max - ref.env_max), np.abs(t.env_min - ref.env_min)) / 1e3
+                e_abs = t.envelope_differences(ref) / 1e3
                 worst = int(np.argmax(e_rel)) if e_rel.size else -1
                 w_kN = e_abs[worst] if e_rel.size else 0.0
                 line += f"{pct(d):>13s} {pct(b):>9s} {pct(env):>9s} {worst:6d} {w_kN:7.1f} " \
