@@ -36,7 +36,7 @@ void Workspace::Resize(const TrainModel& m) {
   for (auto* a : {&force_N, &accel_mps2, &drive_N, &hold_N, &brake_pressure_Pa, &curving_ratio, &x1, &v1, &k1x, &k1v, &k2x, &k2v, &k3x, &k3v,
                   &force_start_N, &tri_a, &tri_b, &tri_r, &tri_cp})
     a->assign(n, 0.0);
-  for (auto* a : {&delta_m, &delta_rate_mps, &coupler_N, &K_N_per_m, &C_Ns_per_m}) a->assign(c, 0.0);
+  for (auto* a : {&delta_m, &delta_rate_mps, &coupler_N, &K_N_per_m, &C_Ns_per_m, &friction_decay}) a->assign(c, 0.0);
   // route hints index the previous model's route: a stale one must not carry over
   route_hint.assign(n, 0);
   power = power_start = PowerTerms{};
@@ -80,8 +80,8 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
     delta[i] = x[i] - x[i + 1] - spacing[i];
     rate[i] = v[i] - v[i + 1];
   }
-  EvaluateConnections(m.connection_constants.data(), m.connections.data(), nc, delta, rate, coupler,
-                      jacobian ? K : nullptr, jacobian ? C : nullptr);
+  EvaluateConnectionBatch(m.connection_batch, m.connection_constants.data(), m.connections.data(), delta, rate,
+                          ws.friction_decay.data(), coupler, jacobian ? K : nullptr, jacobian ? C : nullptr);
   if (jacobian) {
     for (std::size_t i = 0; i < nc; ++i) {
       K[i] = std::max(K[i], 0.0);

@@ -88,6 +88,7 @@ void DeriveArrays(TrainModel& m) {
   m.brake_position_m = BrakePipePositions(m.length_m);
   m.connection_constants.resize(m.connections.size());
   for (std::size_t i = 0; i < m.connections.size(); ++i) m.connection_constants[i] = DeriveConnection(m.connections[i]);
+  m.connection_batch = DeriveConnectionBatch(m.connection_constants);
 }
 
 namespace {
@@ -158,7 +159,8 @@ void Validate(const TrainModel& m) {
     throw ModelError("connections", "expected one connection per pair of adjacent vehicles");
   if (m.spacing_m.size() != m.connections.size())
     throw ModelError("connections", "spacing does not match the connections (DeriveArrays not run?)");
-  if (m.connection_constants.size() != m.connections.size() || m.vehicle_constants.size() != n)
+  if (m.connection_constants.size() != m.connections.size() || m.connection_batch.size() != m.connections.size() ||
+      m.vehicle_constants.size() != n)
     throw ModelError("connections", "the derived constants do not match the records (DeriveArrays not run?)");
   // the library types, then every vehicle as the engine reads it
   for (const VehicleType& t : m.types)

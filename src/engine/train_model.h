@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "engine/air_brake.h"
+#include "engine/connection_batch.h"
 #include "engine/controls.h"
 #include "engine/draft_gear.h"
 #include "engine/forces.h"
@@ -142,6 +143,8 @@ struct TrainModel {
   std::vector<VehicleConstants> vehicle_constants;
   // Derived per-connection constants (DeriveConnection of each of `connections`).
   std::vector<ConnectionConstants> connection_constants;
+  // The same as a structure of arrays for the vectorised evaluation (connection_batch.h).
+  ConnectionBatch connection_batch;
   // Distance between the centres of vehicles i and i+1 at zero deflection.
   std::vector<double> spacing_m;
   // Air brake: rigging per vehicle, and s_i of Eq. (3) (lead front to vehicle centre).

@@ -1,0 +1,113 @@
+#include "engine/connection_batch.h"
+
+#include "engine/connection_kernel.h"
+
+#include <cmath>
+
+namespace haulsim {
+
+namespace {
+
+void Append(ConnectionBatch::Side& b, const SideConstants& k) {
+  b.slack_m.push_back(k.slack_m);
+  b.engagement_m.push_back(k.engagement_m);
+  b.travel_m.push_back(k.travel_m);
+  b.preload_N.push_back(k.preload_N);
+  b.ramp_slope_N_per_m.push_back(k.ramp_slope_N_per_m);
+  b.span_N.push_back(k.span_N);
+  b.spring_travel_m.push_back(k.spring_travel_m);
+  b.spring_exponent.push_back(k.spring_exponent);
+  b.spring_full_N.push_back(k.spring_force_full_N);
+  b.limiting_stiffness_N_per_m.push_back(k.limiting_stiffness_N_per_m);
+  b.tan_wedge_angle.push_back(k.tan_wedge_angle);
+  b.mu_kinetic.push_back(k.mu_kinetic);
+  b.mu_drop.push_back(k.mu_drop);
+  b.stribeck_velocity_mps.push_back(k.stribeck_velocity_mps);
+  b.quadratic.push_back(k.exponent_kind == 2 ? 1.0 : 0.0);
+}
+
+}  // namespace
+
+ConnectionBatch DeriveConnectionBatch(const std::vector<ConnectionConstants>& c) {
+  ConnectionBatch b;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const ConnectionConstants& k = c[i];
+    Append(b.draft, k.draft);
+    Append(b.buff, k.buff);
+    const bool improved = k.smoothing == Smoothing::kImproved;
+    b.weight_offset.push_back(improved ? 1.0 : 0.0);
+    b.weight_scale.push_back(improved ? 2.0 : 1.0);
+    b.band_top_mps.push_back(improved ? 0.0 : k.smoothing_velocity_mps);
+    b.v0_mps.push_back(k.smoothing_velocity_mps);
+    const bool exact = k.draft.exponent_kind != 0 && k.buff.exponent_kind != 0;
+    if (k.model != DraftGearModel::kWedgeSpring || !exact) b.scalar.push_back(i);
+  }
+  return b;
+}
+
+namespace {
+
+bool HasAvx2() {
+#if defined(HAULSIM_AVX2_KERNEL)
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+
+kernel::SidePointers Pointers(const ConnectionBatch::Side& x) {
+  return {x.slack_m.data(),         x.engagement_m.data(),  x.travel_m.data(),
+          x.preload_N.data(),       x.ramp_slope_N_per_m.data(), x.span_N.data(),
+          x.spring_travel_m.data(), x.spring_exponent.data(), x.spring_full_N.data(),
+          x.limiting_stiffness_N_per_m.data(), x.tan_wedge_angle.data(), x.mu_kinetic.data(),
+          x.mu_drop.data(),         x.stribeck_velocity_mps.data(), x.quadratic.data()};
+}
+
+}  // namespace
+
+bool ConnectionKernelVectorised() {
+  static const bool avx2 = HasAvx2();
+  return avx2;
+}
+
+void EvaluateConnectionBatch(const ConnectionBatch& b, const ConnectionConstants* c, const DraftGearParams* p,
+                             const double* delta, const double* delta_dot, double* ex, double* F, double* dF_ddelta,
+                             double* dF_dvelocity, ConnectionKernel kernel) {
+  const std::size_t n = b.size();
+  const bool both = dF_ddelta && dF_dvelocity;
+  if (kernel == ConnectionKernel::kScalar || !ConnectionKernelVectorised() || (!both && (dF_ddelta || dF_dvelocity))) {
+    EvaluateConnections(c, p, n, delta, delta_dot, F, dF_ddelta, dF_dvelocity);
+    return;
+  }
+  // exp(-|v| / v_s) of Friction(), on the side each connection loads, where it is
+  // out of its slack (the pass masks the others)
+  const double* vs_draft = b.draft.stribeck_velocity_mps.data();
+  const double* vs_buff = b.buff.stribeck_velocity_mps.data();
+  const double* slack_draft = b.draft.slack_m.data();
+  const double* slack_buff = b.buff.slack_m.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool dr = delta[i] >= 0.0;
+    ex[i] = std::abs(delta[i]) <= (dr ? slack_draft[i] : slack_buff[i])
+                ? 0.0
+                : std::exp(-std::abs(delta_dot[i]) / (dr ? vs_draft[i] : vs_buff[i]));
+  }
+  std::size_t done = 0;
+#if defined(HAULSIM_AVX2_KERNEL)
+  const kernel::BatchPointers ptr{Pointers(b.draft), Pointers(b.buff), b.weight_offset.data(), b.weight_scale.data(),
+                                  b.band_top_mps.data(), b.v0_mps.data()};
+  done = kernel::PassAvx2(ptr, n, delta, delta_dot, ex, F, dF_ddelta, dF_dvelocity);
+#endif
+  auto one_by_one = [&](std::size_t i) {
+    const ConnectionForce f = EvaluateConnection(c[i], p[i], delta[i], delta_dot[i]);
+    F[i] = f.F_N;
+    if (both) {
+      dF_ddelta[i] = f.dF_ddelta;
+      dF_dvelocity[i] = f.dF_dvelocity;
+    }
+  };
+  for (std::size_t i = done; i < n; ++i) one_by_one(i);  // the last n % 4
+  for (const std::size_t i : b.scalar) one_by_one(i);
+}
+
+}  // namespace haulsim

@@ -1,0 +1,29 @@
+// The vectorised pass of the connection evaluation (connection_batch.h), compiled on
+// its own for AVX2 (connection_kernel_avx2.cc) and called only on processors that
+// have it. This header and that file include nothing with inline functions, so no
+// AVX2 code can stand in for a baseline definition elsewhere in the program.
+#pragma once
+
+#include <cstddef>
+
+namespace haulsim::kernel {
+
+// One side of every connection (draft or buff): entry i is connection i.
+struct SidePointers {
+  const double *slack, *engagement, *travel, *preload, *ramp_slope, *span, *spring_travel, *exponent, *full,
+      *limiting_stiffness, *tan_theta, *mu_kinetic, *mu_drop, *stribeck_velocity, *quadratic;
+};
+
+struct BatchPointers {
+  SidePointers draft, buff;
+  const double *weight_offset, *weight_scale, *band_top, *v0;
+};
+
+// Eq. (1) of [Wu2014] on connections [0, n - n % 4), four at a time: F and, when
+// dF_ddelta is not null, both partial derivatives. ex holds exp(-|v| / v_s) where the
+// connection is out of its slack. Returns the count done; the caller evaluates the
+// rest. The same operations in the same order as Connection() in draft_gear.cc.
+std::size_t PassAvx2(const BatchPointers& b, std::size_t n, const double* delta, const double* rate,
+                     const double* ex, double* F, double* dF_ddelta, double* dF_dvelocity);
+
+}  // namespace haulsim::kernel

@@ -1,0 +1,100 @@
+// Compiled with -mavx2 -ffp-contract=off (src/engine/CMakeLists.txt): AVX2 selects,
+// no fused multiply-adds, so every lane computes what the scalar code computes.
+#include "engine/connection_kernel.h"
+
+#include <cstdint>
+
+namespace haulsim::kernel {
+
+namespace {
+
+// Four connections in GCC/Clang vector types: comparisons give lane masks (-1 or 0),
+// `m ? a : b` keeps a where m is set, and every operation is the IEEE operation of
+// the scalar code lane by lane.
+constexpr std::size_t kLanes = 4;
+typedef double Vd __attribute__((vector_size(32)));
+typedef std::int64_t Vm __attribute__((vector_size(32)));
+
+inline Vd Load(const double* p) {
+  Vd v;
+  __builtin_memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void Store(double* p, Vd v) { __builtin_memcpy(p, &v, sizeof v); }
+inline Vd Abs(Vd x) { return (Vd)((Vm)x & INT64_MAX); }
+inline Vd Splat(double x) { return Vd{} + x; }
+
+// Connection() of draft_gear.cc with its branches as selects; each expression keeps
+// the operand order of that function.
+template <bool kDerivatives>
+std::size_t Pass(const BatchPointers& b, std::size_t n, const double* delta, const double* rate, const double* ex_in,
+                 double* F_out, double* dFd_out, double* dFv_out) {
+  const SidePointers& D = b.draft;
+  const SidePointers& B = b.buff;
+  const Vd zero = Splat(0.0), one = Splat(1.0), minus_one = Splat(-1.0);
+  const std::size_t end = n - n % kLanes;
+  for (std::size_t i = 0; i < end; i += kLanes) {
+    const Vd dl = Load(delta + i), dd = Load(rate + i);
+    const Vm dr = dl >= zero;
+    // the side delta loads
+    auto pick = [&](const double* a, const double* c) { return dr ? Load(a + i) : Load(c + i); };
+    const Vd s = dr ? one : minus_one;
+    const Vd d = Abs(dl);
+    const Vd slack = pick(D.slack, B.slack);
+    const Vm engaged = (d <= slack) == 0;  // inside the slack: no force
+    const Vd q = s * dd;                   // loading velocity
+    // branch weight (Weight): the line through the band, clamped to [-1, 1]
+    const Vd v0 = Load(b.v0 + i), scale = Load(b.weight_scale + i);
+    Vd w = Load(b.weight_offset + i) + scale * q / v0;
+    w = w > one ? one : w;
+    w = w < minus_one ? minus_one : w;
+    const Vd dw_dq = (q < Load(b.band_top + i)) & (q > -v0) ? scale / v0 : zero;
+    // spring F_s (Spring): preload ramp, power-law spring, saturation at full travel
+    const Vd u = d - slack;
+    const Vd e = pick(D.engagement, B.engagement);
+    const Vd T = pick(D.travel, B.travel);
+    const Vd st = pick(D.spring_travel, B.spring_travel);
+    const Vd span = pick(D.span, B.span);
+    const Vd ramp = pick(D.ramp_slope, B.ramp_slope);
+    const Vd r = (u - e) / st;
+    const Vd rn1 = pick(D.quadratic, B.quadratic) != zero ? r : one;
+    const Vm on_ramp = u < e, on_spring = u < T;
+    const Vd Fs = on_ramp ? ramp * u : (on_spring ? pick(D.preload, B.preload) + span * rn1 * r : pick(D.full, B.full));
+    // solid part (Solid)
+    const Vd over = u - T;
+    const Vm solid = (over <= zero) == 0;
+    const Vd k_lim = pick(D.limiting_stiffness, B.limiting_stiffness);
+    const Vd Fsolid = solid ? k_lim * over : zero;
+    // friction (Friction)
+    const Vd ex = Load(ex_in + i);
+    const Vd mu_drop = pick(D.mu_drop, B.mu_drop);
+    const Vd mu = pick(D.mu_kinetic, B.mu_kinetic) + mu_drop * ex;
+    const Vd tan_theta = pick(D.tan_theta, B.tan_theta);
+    const Vd mu_w = mu * w;
+    const Vd denom = tan_theta - mu_w;
+    const Vd phi = tan_theta / denom;
+    Store(F_out + i, engaged ? s * (Fs * phi + Fsolid) : zero);
+    if constexpr (kDerivatives) {
+      const Vd vs = pick(D.stribeck_velocity, B.stribeck_velocity);
+      const Vd dmu = -mu_drop * ex / vs;
+      const Vd dFs = on_ramp ? ramp : (on_spring ? span * pick(D.exponent, B.exponent) * rn1 / st : zero);
+      const Vd dFsolid = solid ? k_lim : zero;
+      const Vd sgn_v = dd > zero ? one : (dd < zero ? minus_one : zero);
+      const Vd dmuw_dv = dmu * sgn_v * w + mu * dw_dq * s;
+      const Vd dphi_dv = tan_theta * dmuw_dv / (denom * denom);
+      Store(dFd_out + i, engaged ? dFs * phi + dFsolid : zero);
+      Store(dFv_out + i, engaged ? s * Fs * dphi_dv : zero);
+    }
+  }
+  return end;
+}
+
+}  // namespace
+
+std::size_t PassAvx2(const BatchPointers& b, std::size_t n, const double* delta, const double* rate,
+                     const double* ex, double* F, double* dF_ddelta, double* dF_dvelocity) {
+  return dF_ddelta ? Pass<true>(b, n, delta, rate, ex, F, dF_ddelta, dF_dvelocity)
+                   : Pass<false>(b, n, delta, rate, ex, F, nullptr, nullptr);
+}
+
+}  // namespace haulsim::kernel

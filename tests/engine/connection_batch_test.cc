@@ -1,0 +1,114 @@
+// The batch evaluation of every connection (connection_batch.h) against Eq. (1)
+// evaluated one connection at a time: the same numbers to the bit, for every kernel,
+// on both sides, in every region of the characteristic, at the edges of the
+// smoothing band, for both smoothing approaches, and for the connections the
+// vectorised pass hands back (look-up tables, spring exponents other than 1 and 2).
+#include "engine/connection_batch.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <cstring>
+#include <vector>
+
+namespace haulsim {
+namespace {
+
+std::uint64_t Bits(double x) {
+  std::uint64_t b;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+
+// A train's worth of differing connections (13: not a multiple of the lane count).
+std::vector<DraftGearParams> Gears() {
+  std::vector<DraftGearParams> g;
+  for (int k = 0; k < 13; ++k) {
+    DraftGearParams p;
+    p.slack_m = 0.004 + 0.001 * k;
+    p.slack_draft_fraction = 0.3 + 0.03 * k;
+    SplitSlack(p);
+    p.smoothing = k % 3 == 1 ? Smoothing::kTraditional : Smoothing::kImproved;
+    p.smoothing_velocity_mps = 0.005 + 0.002 * k;
+    p.draft.preload_N = 150e3 + 10e3 * k;
+    p.buff.preload_N = 250e3 - 5e3 * k;
+    p.draft.engagement_m = 0.002 + 0.0005 * (k % 4);
+    p.buff.spring_exponent = k % 2 == 0 ? 2.0 : 1.0;
+    p.draft.mu_static = 0.30 + 0.01 * (k % 5);
+    p.buff.stribeck_velocity_mps = 0.02 + 0.01 * (k % 3);
+    if (k == 5) p.draft.spring_exponent = 1.5;  // through pow: one by one
+    if (k == 9) {                                // look-up table: one by one
+      p.model = DraftGearModel::kLookupTable;
+      for (GearSide* s : {&p.draft, &p.buff}) {
+        s->loading_table = PiecewiseLinear({0.0, 0.05, 0.166}, {200e3, 900e3, 2270e3});
+        s->unloading_table = PiecewiseLinear({0.0, 0.05, 0.166}, {50e3, 300e3, 600e3});
+      }
+    }
+    EXPECT_EQ(ValidateDraftGear(p), "") << "connection " << k;
+    g.push_back(p);
+  }
+  return g;
+}
+
+TEST(ConnectionBatch, EveryKernelGivesEquationOneToTheBit) {
+  const std::vector<DraftGearParams> gears = Gears();
+  const std::size_t n = gears.size();
+  std::vector<ConnectionConstants> c(n);
+  for (std::size_t i = 0; i < n; ++i) c[i] = DeriveConnection(gears[i]);
+  const ConnectionBatch b = DeriveConnectionBatch(c);
+  ASSERT_EQ(b.size(), n);
+  EXPECT_EQ(b.scalar, (std::vector<std::size_t>{5, 9}));
+
+  // deflections from deep buff to past solid in draft, through every region
+  // boundary of every connection; rates on and about the band edges
+  std::vector<double> deflections = {0.0, -0.0, 0.3, -0.3};
+  for (double d = -0.2; d <= 0.2; d += 0.00037) deflections.push_back(d);
+  for (const ConnectionConstants& k : c) {
+    for (const SideConstants* s : {&k.draft, &k.buff}) {
+      const double sign = s == &k.draft ? 1.0 : -1.0;
+      for (double edge : {s->slack_m, s->slack_m + s->engagement_m, s->slack_m + s->travel_m})
+        for (double off : {-1e-9, 0.0, 1e-9}) deflections.push_back(sign * (edge + off));
+    }
+  }
+  std::vector<double> rates = {0.0, -0.0, 1e-6, -1e-6, 0.004, -0.004, 0.05, -0.05, 0.6, -0.6, 3.0, -3.0};
+  for (const ConnectionConstants& k : c)
+    for (double v : {k.smoothing_velocity_mps, -k.smoothing_velocity_mps, 0.5 * k.smoothing_velocity_mps})
+      rates.push_back(v);
+
+  std::vector<double> delta(n), rate(n), ex(n);
+  std::vector<double> F[2], dFd[2], dFv[2], F_only[2];
+  for (int k = 0; k < 2; ++k) F[k] = dFd[k] = dFv[k] = F_only[k] = std::vector<double>(n);
+  std::size_t states = 0;
+  for (std::size_t a = 0; a < deflections.size(); ++a) {
+    for (std::size_t r = 0; r < rates.size(); ++r) {
+      // every connection in its own state: spread the grid over the train
+      for (std::size_t i = 0; i < n; ++i) {
+        delta[i] = deflections[(a + 7 * i) % deflections.size()];
+        rate[i] = rates[(r + 3 * i) % rates.size()];
+      }
+      const ConnectionKernel kernels[2] = {ConnectionKernel::kBest, ConnectionKernel::kScalar};
+      for (int k = 0; k < 2; ++k) {
+        EvaluateConnectionBatch(b, c.data(), gears.data(), delta.data(), rate.data(), ex.data(), F[k].data(),
+                                dFd[k].data(), dFv[k].data(), kernels[k]);
+        EvaluateConnectionBatch(b, c.data(), gears.data(), delta.data(), rate.data(), ex.data(), F_only[k].data(),
+                                nullptr, nullptr, kernels[k]);
+      }
+      for (std::size_t i = 0; i < n; ++i) {
+        const ConnectionForce one = EvaluateConnection(gears[i], delta[i], rate[i]);
+        for (int k = 0; k < 2; ++k) {
+          ASSERT_EQ(Bits(F[k][i]), Bits(one.F_N))
+              << "kernel " << k << " connection " << i << " delta " << delta[i] << " rate " << rate[i];
+          ASSERT_EQ(Bits(dFd[k][i]), Bits(one.dF_ddelta)) << "kernel " << k << " connection " << i;
+          ASSERT_EQ(Bits(dFv[k][i]), Bits(one.dF_dvelocity)) << "kernel " << k << " connection " << i;
+          ASSERT_EQ(Bits(F_only[k][i]), Bits(one.F_N)) << "kernel " << k << " connection " << i;
+        }
+      }
+      ++states;
+    }
+  }
+  EXPECT_GT(states, 10000u);
+  if (!ConnectionKernelVectorised()) GTEST_LOG_(INFO) << "no AVX2 here: both kernels ran one by one";
+}
+
+}  // namespace
+}  // namespace haulsim
