@@ -20,7 +20,7 @@ haulsim_warnings(haulsim_engine)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   target_sources(haulsim_engine PRIVATE connection_kernel_avx2.cc)
   set_source_files_properties(connection_kernel_avx2.cc PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
-  target_compile_definitions(haulsim_engine PRIVATE HAULSIM_AVX2_KERNEL)
+  target_compile_definitions(haulsim_engine PRIVATE HAULSIM_AVX2_KERNEL)  # engine sources only
 endif()
 if(HAULSIM_NATIVE)
   target_compile_options(haulsim_engine PRIVATE -march=native -ffp-contract=off)

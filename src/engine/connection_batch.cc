@@ -2,6 +2,7 @@
 
 #include "engine/connection_kernel.h"
 
+#include <atomic>
 #include <cmath>
 
 namespace haulsim {
@@ -24,6 +25,7 @@ void Append(ConnectionBatch::Side& b, const SideConstants& k) {
   b.mu_drop.push_back(k.mu_drop);
   b.stribeck_velocity_mps.push_back(k.stribeck_velocity_mps);
   b.quadratic.push_back(k.exponent_kind == 2 ? 1.0 : 0.0);
+  b.engagement_bound_N_per_m.push_back(k.engagement_bound_N_per_m);
 }
 
 }  // namespace
@@ -39,6 +41,7 @@ ConnectionBatch DeriveConnectionBatch(const std::vector<ConnectionConstants>& c)
     b.weight_scale.push_back(improved ? 2.0 : 1.0);
     b.band_top_mps.push_back(improved ? 0.0 : k.smoothing_velocity_mps);
     b.v0_mps.push_back(k.smoothing_velocity_mps);
+    b.table.push_back(k.model == DraftGearModel::kLookupTable ? 1.0 : 0.0);
     const bool exact = k.draft.exponent_kind != 0 && k.buff.exponent_kind != 0;
     if (k.model != DraftGearModel::kWedgeSpring || !exact) b.scalar.push_back(i);
   }
@@ -61,15 +64,27 @@ kernel::SidePointers Pointers(const ConnectionBatch::Side& x) {
           x.preload_N.data(),       x.ramp_slope_N_per_m.data(), x.span_N.data(),
           x.spring_travel_m.data(), x.spring_exponent.data(), x.spring_full_N.data(),
           x.limiting_stiffness_N_per_m.data(), x.tan_wedge_angle.data(), x.mu_kinetic.data(),
-          x.mu_drop.data(),         x.stribeck_velocity_mps.data(), x.quadratic.data()};
+          x.mu_drop.data(),         x.stribeck_velocity_mps.data(), x.quadratic.data(),
+          x.engagement_bound_N_per_m.data()};
 }
 
 }  // namespace
 
+kernel::BatchPointers KernelPointers(const ConnectionBatch& b) {
+  return {Pointers(b.draft),      Pointers(b.buff),  b.weight_offset.data(), b.weight_scale.data(),
+          b.band_top_mps.data(), b.v0_mps.data(), b.table.data()};
+}
+
+namespace {
+std::atomic<bool> g_scalar_only{false};
+}  // namespace
+
 bool ConnectionKernelVectorised() {
   static const bool avx2 = HasAvx2();
-  return avx2;
+  return avx2 && !g_scalar_only.load(std::memory_order_relaxed);
 }
+
+void UseScalarConnectionKernels(bool scalar_only) { g_scalar_only.store(scalar_only, std::memory_order_relaxed); }
 
 void EvaluateConnectionBatch(const ConnectionBatch& b, const ConnectionConstants* c, const DraftGearParams* p,
                              const double* delta, const double* delta_dot, double* ex, double* F, double* dF_ddelta,
@@ -94,9 +109,7 @@ void EvaluateConnectionBatch(const ConnectionBatch& b, const ConnectionConstants
   }
   std::size_t done = 0;
 #if defined(HAULSIM_AVX2_KERNEL)
-  const kernel::BatchPointers ptr{Pointers(b.draft), Pointers(b.buff), b.weight_offset.data(), b.weight_scale.data(),
-                                  b.band_top_mps.data(), b.v0_mps.data()};
-  done = kernel::PassAvx2(ptr, n, delta, delta_dot, ex, F, dF_ddelta, dF_dvelocity);
+  done = kernel::PassAvx2(KernelPointers(b), n, delta, delta_dot, ex, F, dF_ddelta, dF_dvelocity);
 #endif
   auto one_by_one = [&](std::size_t i) {
     const ConnectionForce f = EvaluateConnection(c[i], p[i], delta[i], delta_dot[i]);

@@ -28,12 +28,14 @@ struct ConnectionBatch {
         spring_exponent, spring_full_N, limiting_stiffness_N_per_m, tan_wedge_angle, mu_kinetic, mu_drop,
         stribeck_velocity_mps;
     std::vector<double> quadratic;  // 1 where the spring exponent is 2 (r^(n-1) = r), 0 where it is 1
+    std::vector<double> engagement_bound_N_per_m;  // for the step's error control
   };
   Side draft, buff;
   // Branch weight of Fig. 4: w = clamp(offset + (scale q) / v0, -1, 1), with slope
   // scale / v0 for -v0 < q < band_top. Improved smoothing: offset 1, scale 2,
   // band_top 0; traditional: offset 0, scale 1, band_top v0.
   std::vector<double> weight_offset, weight_scale, band_top_mps, v0_mps;
+  std::vector<double> table;        // 1 for a look-up-table gear (its regions differ)
   std::vector<std::size_t> scalar;  // connections evaluated one by one
   std::size_t size() const { return v0_mps.size(); }
 };
@@ -54,8 +56,17 @@ void EvaluateConnectionBatch(const ConnectionBatch& b, const ConnectionConstants
                              double* dF_ddelta, double* dF_dvelocity,
                              ConnectionKernel kernel = ConnectionKernel::kBest);
 
-// True when ConnectionKernel::kBest runs the vectorised pass on this processor (an
-// x86-64 build on a processor with AVX2).
+// True when ConnectionKernel::kBest, and the step's error estimate, run the
+// vectorised kernels on this processor (an x86-64 build on a processor with AVX2).
 bool ConnectionKernelVectorised();
+// Process-wide: evaluate one connection at a time everywhere, as on a processor
+// without AVX2 (for tests and side-by-side timings; the numbers are the same).
+void UseScalarConnectionKernels(bool scalar_only);
+
+namespace kernel {
+struct BatchPointers;
+}
+// The batch's arrays as the vectorised kernels take them (connection_kernel.h).
+kernel::BatchPointers KernelPointers(const ConnectionBatch& b);
 
 }  // namespace haulsim

@@ -11,12 +11,12 @@ namespace haulsim::kernel {
 // One side of every connection (draft or buff): entry i is connection i.
 struct SidePointers {
   const double *slack, *engagement, *travel, *preload, *ramp_slope, *span, *spring_travel, *exponent, *full,
-      *limiting_stiffness, *tan_theta, *mu_kinetic, *mu_drop, *stribeck_velocity, *quadratic;
+      *limiting_stiffness, *tan_theta, *mu_kinetic, *mu_drop, *stribeck_velocity, *quadratic, *engagement_bound;
 };
 
 struct BatchPointers {
   SidePointers draft, buff;
-  const double *weight_offset, *weight_scale, *band_top, *v0;
+  const double *weight_offset, *weight_scale, *band_top, *v0, *table;
 };
 
 // Eq. (1) of [Wu2014] on connections [0, n - n % 4), four at a time: F and, when
@@ -25,5 +25,17 @@ struct BatchPointers {
 // rest. The same operations in the same order as Connection() in draft_gear.cc.
 std::size_t PassAvx2(const BatchPointers& b, std::size_t n, const double* delta, const double* rate,
                      const double* ex, double* F, double* dF_ddelta, double* dF_dvelocity);
+
+// The connection part of rosenbrock2's local error estimate (StepRos2 in
+// integrator.cc) over connections [0, nc - nc % 4): the largest force error over
+// tolerance and rate error over tolerance, folded into *err_f and *err_r. Lanes that
+// need the scalar code (a connection that reached another region in the step, whose
+// stiffness bound is computed there, and look-up-table gears) are flagged nonzero in
+// `again` (look-up-table lanes add nothing here). Max is exact in any order, so the
+// result is the scalar loop's. Returns the count done.
+std::size_t ConnectionErrorsAvx2(const BatchPointers& b, std::size_t nc, const double* x_start, const double* x,
+                                 const double* spacing, const double* ex, const double* ev, const double* K,
+                                 const double* C, double inv_tol_f, double tol_v, double* again, double* err_f,
+                                 double* err_r);
 
 }  // namespace haulsim::kernel

@@ -97,4 +97,61 @@ std::size_t PassAvx2(const BatchPointers& b, std::size_t n, const double* delta,
                    : Pass<false>(b, n, delta, rate, ex, F, nullptr, nullptr);
 }
 
+namespace {
+
+// GearRegion (draft_gear.h) of a wedge-spring connection, as a double: 0 inside the
+// slack, 1 on the preload ramp, 2 on the spring, 3 solid, signed by the side.
+inline Vd Region(const BatchPointers& b, std::size_t j, Vd delta) {
+  const Vm dr = delta >= Splat(0.0);
+  const SidePointers& D = b.draft;
+  const SidePointers& B = b.buff;
+  const Vd slack = dr ? Load(D.slack + j) : Load(B.slack + j);
+  const Vd e = dr ? Load(D.engagement + j) : Load(B.engagement + j);
+  const Vd T = dr ? Load(D.travel + j) : Load(B.travel + j);
+  const Vd u = (dr ? delta : -delta) - slack;
+  const Vd mag = u <= Splat(0.0) ? Splat(0.0) : (u < e ? Splat(1.0) : (u < T ? Splat(2.0) : Splat(3.0)));
+  return dr ? mag : -mag;
+}
+
+inline Vd Max(Vd a, Vd b) { return a < b ? b : a; }  // std::max(a, b) lane by lane
+
+}  // namespace
+
+std::size_t ConnectionErrorsAvx2(const BatchPointers& b, std::size_t nc, const double* x_start, const double* x,
+                                 const double* spacing, const double* ex, const double* ev, const double* K_in,
+                                 const double* C, double inv_tol_f, double tol_v, double* again, double* err_f,
+                                 double* err_r) {
+  const Vd zero = Splat(0.0);
+  Vd f_max = zero, r_max = zero;
+  const std::size_t end = nc - nc % kLanes;
+  for (std::size_t j = 0; j < end; j += kLanes) {
+    const std::size_t i = j + 1;
+    const Vd sp = Load(spacing + j);
+    const Vd d0 = Load(x_start + j) - Load(x_start + i) - sp;
+    const Vd d1 = Load(x + j) - Load(x + i) - sp;
+    const Vd r0 = Region(b, j, d0), r1 = Region(b, j, d1);
+    const Vm table = Load(b.table + j) != zero;
+    const Vm in_slack = (r1 == zero) & (r0 == zero);
+    const Vm reached = (r1 != zero) & (r0 != r1);  // the bound is taken in the scalar code
+    const Vd eb = d1 >= zero ? Load(b.draft.engagement_bound + j) : Load(b.buff.engagement_bound + j);
+    Vd K = in_slack ? eb : Load(K_in + j);
+    K = table ? zero : K;
+    const Vd dev_raw = Load(ev + i) - Load(ev + j);
+    const Vd dev = (Vd)((Vm)dev_raw & INT64_MAX);
+    const Vd dx = Load(ex + i) - Load(ex + j);
+    const Vd ef = K * (Vd)((Vm)dx & INT64_MAX) + Load(C + j) * dev;
+    f_max = Max(f_max, table ? zero : ef * inv_tol_f);
+    r_max = Max(r_max, dev / tol_v);
+    Store(again + j, (reached | table) ? Splat(1.0) : zero);
+  }
+  double f = *err_f, r = *err_r;
+  for (std::size_t k = 0; k < kLanes; ++k) {
+    f = f < f_max[k] ? f_max[k] : f;
+    r = r < r_max[k] ? r_max[k] : r;
+  }
+  *err_f = f;
+  *err_r = r;
+  return end;
+}
+
 }  // namespace haulsim::kernel

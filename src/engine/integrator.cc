@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/connection_kernel.h"
 #include "engine/simulation.h"
 
 namespace haulsim {
@@ -205,7 +206,7 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   for (std::size_t i = 0; i < n; ++i) err_v = std::max(err_v, ratio[i]);
   // the connections
   const double* x = s.x.data();
-  for (std::size_t j = 0; j + 1 < n; ++j) {
+  auto connection = [&](std::size_t j) {
     const std::size_t i = j + 1;
     const ConnectionConstants& gear = m.connection_constants[j];
     const double d0 = x_start[j] - x_start[i] - m.spacing_m[j];
@@ -224,7 +225,23 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
     // the connection's rate, absolutely: it sets the slack gaps and impact speeds
     err_f = std::max(err_f, ef * inv_tol_f);
     err_r = std::max(err_r, dev / tol_v);
+  };
+  const std::size_t nc = n - 1;
+  std::size_t done = 0;
+#if defined(HAULSIM_AVX2_KERNEL)
+  if (ConnectionKernelVectorised()) {
+    // four at a time; the connections flagged again (another region reached, or a
+    // look-up-table gear) once more one by one: their errors are at least the pass's,
+    // and max is exact in any order, so the result is the loop's below
+    double* again = ws.error_flags.data();
+    done = kernel::ConnectionErrorsAvx2(KernelPointers(m.connection_batch), nc, x_start, x, m.spacing_m.data(), ex,
+                                        ev, ws.K_N_per_m.data(), ws.C_Ns_per_m.data(), inv_tol_f, tol_v, again,
+                                        &err_f, &err_r);
+    for (std::size_t j = 0; j < done; ++j)
+      if (again[j] != 0.0) connection(j);
   }
+#endif
+  for (std::size_t j = done; j < nc; ++j) connection(j);
   ws.step_errors = {err_v, err_f, err_r};
   const double err = std::max(err_v, std::max(err_f, err_r));
   // work integrals: the same combination reduces to the trapezoid over the stages

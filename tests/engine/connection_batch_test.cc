@@ -5,6 +5,9 @@
 // vectorised pass hands back (look-up tables, spring exponents other than 1 and 2).
 #include "engine/connection_batch.h"
 
+#include "engine/simulation.h"
+#include "validation/test_models.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -108,6 +111,58 @@ TEST(ConnectionBatch, EveryKernelGivesEquationOneToTheBit) {
   }
   EXPECT_GT(states, 10000u);
   if (!ConnectionKernelVectorised()) GTEST_LOG_(INFO) << "no AVX2 here: both kernels ran one by one";
+}
+
+// A whole trip through both kernels (force evaluation and the step's error
+// estimate): a slack run-out under full traction, then a run-in under the dynamic
+// brake, with two look-up-table connections and one spring exponent of 1.5 in the
+// train. Every output, to the bit.
+TEST(ConnectionBatch, TripIsTheSameThroughEitherKernel) {
+  VehicleType loco = testing::Wagon(138e3);
+  loco.name = "loco";
+  loco.kind = VehicleKind::kLocomotive;
+  loco.length_m = 20.0;
+  loco.loco.traction.max_force_N = 500e3;
+  loco.loco.traction.max_power_W = 9.6e6;
+  loco.loco.dynamic_brake.max_force_N = 400e3;
+  loco.loco.dynamic_brake.max_power_W = 9.6e6;
+  loco.loco.dynamic_brake.fade_speed_mps = 1.0;
+  std::vector<DraftGearParams> gears = Gears();
+  std::vector<std::uint16_t> seq(gears.size() + 1, 1);
+  seq[0] = 0;
+  // every connection its own gear of Gears(): tables, pow, both smoothings
+  TrainModel m = AssembleTrain({loco, testing::Wagon(100e3)}, seq, gears, testing::LevelRoute(5000.0));
+  m.initial.front_position_m = 1000.0;
+  m.initial.couplers = CouplerStart::kBunched;
+  m.initial.speed_mps.assign(seq.size(), 0.0);
+  Controls pull, brake;
+  pull.traction = 1.0;
+  brake.dynamic_brake = 1.0;
+  m.driving.mode = DrivingMode::kSchedule;
+  m.driving.schedule = ControlSchedule(ScheduleAxis::kTime, {0.0, 20.0, 26.0}, {pull, Controls{}, brake});
+  m.solver.max_time_s = 40.0;
+  Validate(m);
+
+  Workspace ws;
+  UseScalarConnectionKernels(true);
+  const TripResult a = RunTrip(m, ws);
+  UseScalarConnectionKernels(false);
+  const TripResult b = RunTrip(m, ws);
+  ASSERT_EQ(a.status, b.status) << b.message;
+  EXPECT_GT(a.summary.steps, 1000);
+  EXPECT_EQ(a.summary.steps, b.summary.steps);
+  EXPECT_EQ(a.summary.rejected_steps, b.summary.rejected_steps);
+  EXPECT_EQ(Bits(a.summary.max_draft_force_N), Bits(b.summary.max_draft_force_N));
+  EXPECT_EQ(Bits(a.summary.max_buff_force_N), Bits(b.summary.max_buff_force_N));
+  EXPECT_GT(a.summary.max_draft_force_N, 100e3);  // the slack ran out
+  EXPECT_GT(a.summary.max_buff_force_N, 100e3);   // and in again
+  EXPECT_EQ(Bits(a.energy.draft_gear), Bits(b.energy.draft_gear));
+  for (std::size_t i = 0; i < gears.size(); ++i) {
+    EXPECT_EQ(Bits(a.envelopes.max_force_N[i]), Bits(b.envelopes.max_force_N[i])) << "connection " << i;
+    EXPECT_EQ(Bits(a.envelopes.min_force_N[i]), Bits(b.envelopes.min_force_N[i])) << "connection " << i;
+    EXPECT_EQ(Bits(a.envelopes.max_deflection_m[i]), Bits(b.envelopes.max_deflection_m[i])) << "connection " << i;
+  }
+  if (!ConnectionKernelVectorised()) GTEST_LOG_(INFO) << "no AVX2 here: both trips ran one by one";
 }
 
 }  // namespace
