@@ -38,4 +38,10 @@ std::size_t ConnectionErrorsAvx2(const BatchPointers& b, std::size_t nc, const d
                                  const double* C, double inv_tol_f, double tol_v, double* again, double* err_f,
                                  double* err_r);
 
+// The trip's divergence guard (TripLoop::Diverged in simulation.cc): true when any
+// position or velocity is not finite, any |acceleration| exceeds a_lim or any
+// |coupler force| exceeds f_lim (NaN fails every comparison).
+bool AnyOutOfBoundsAvx2(const double* x, const double* v, const double* accel, std::size_t n, double a_lim,
+                        const double* force, std::size_t nc, double f_lim);
+
 }  // namespace haulsim::kernel

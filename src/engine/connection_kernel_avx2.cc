@@ -154,4 +154,17 @@ std::size_t ConnectionErrorsAvx2(const BatchPointers& b, std::size_t nc, const d
   return end;
 }
 
+bool AnyOutOfBoundsAvx2(const double* x, const double* v, const double* accel, std::size_t n, double a_lim,
+                        const double* force, std::size_t nc, double f_lim) {
+  // counts rather than a flag, so that the compiler vectorises the loops
+  const double inf = __builtin_inf();
+  std::int64_t bad = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool ok = (__builtin_fabs(x[i]) < inf) & (__builtin_fabs(v[i]) < inf) & (__builtin_fabs(accel[i]) <= a_lim);
+    bad += ok ? 0 : 1;
+  }
+  for (std::size_t i = 0; i < nc; ++i) bad += __builtin_fabs(force[i]) <= f_lim ? 0 : 1;
+  return bad != 0;
+}
+
 }  // namespace haulsim::kernel

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <utility>
 
+#include "engine/connection_kernel.h"
 #include "engine/forces.h"
 #include "engine/units.h"
 
@@ -499,9 +500,17 @@ bool TripLoop::Diverged() {
   // one branch-free pass (NaN fails every comparison); the offender is named below
   const double a_lim = m_.solver.max_abs_acceleration_mps2, f_lim = m_.solver.max_abs_force_N;
   bool bad = false;
-  for (std::size_t i = 0; i < n_; ++i)
-    bad |= !(std::abs(s_.x[i]) < INFINITY) | !(std::abs(s_.v[i]) < INFINITY) | !(std::abs(ws_.accel_mps2[i]) <= a_lim);
-  for (std::size_t i = 0; i < nc_; ++i) bad |= !(std::abs(ws_.coupler_N[i]) <= f_lim);
+#if defined(HAULSIM_AVX2_KERNEL)
+  if (ConnectionKernelVectorised()) {
+    bad = kernel::AnyOutOfBoundsAvx2(s_.x.data(), s_.v.data(), ws_.accel_mps2.data(), n_, a_lim,
+                                     ws_.coupler_N.data(), nc_, f_lim);
+  } else
+#endif
+  {
+    for (std::size_t i = 0; i < n_; ++i)
+      bad |= !(std::abs(s_.x[i]) < INFINITY) | !(std::abs(s_.v[i]) < INFINITY) | !(std::abs(ws_.accel_mps2[i]) <= a_lim);
+    for (std::size_t i = 0; i < nc_; ++i) bad |= !(std::abs(ws_.coupler_N[i]) <= f_lim);
+  }
   if (!bad) return false;
   for (std::size_t i = 0; i < n_; ++i) {
     if (!std::isfinite(s_.x[i]) || !std::isfinite(s_.v[i]) || !std::isfinite(ws_.accel_mps2[i]) ||

@@ -163,6 +163,22 @@ TEST(ConnectionBatch, TripIsTheSameThroughEitherKernel) {
     EXPECT_EQ(Bits(a.envelopes.max_deflection_m[i]), Bits(b.envelopes.max_deflection_m[i])) << "connection " << i;
   }
   if (!ConnectionKernelVectorised()) GTEST_LOG_(INFO) << "no AVX2 here: both trips ran one by one";
+
+  // the divergence guard, both ways: an acceleration limit, then a force limit
+  // the trip exceeds
+  for (int k = 0; k < 2; ++k) {
+    TrainModel g = m;
+    if (k == 0) g.solver.max_abs_acceleration_mps2 = 0.05;
+    if (k == 1) g.solver.max_abs_force_N = 50e3;
+    UseScalarConnectionKernels(true);
+    const TripResult da = RunTrip(g, ws);
+    UseScalarConnectionKernels(false);
+    const TripResult db = RunTrip(g, ws);
+    EXPECT_EQ(da.status, TripStatus::kDiverged) << k;
+    EXPECT_EQ(db.status, TripStatus::kDiverged) << k;
+    EXPECT_EQ(da.message, db.message);
+    EXPECT_NE(db.message.find(k == 0 ? "acceleration" : "force"), std::string::npos) << db.message;
+  }
 }
 
 }  // namespace
