@@ -38,6 +38,20 @@ std::size_t ConnectionErrorsAvx2(const BatchPointers& b, std::size_t nc, const d
                                  const double* C, double inv_tol_f, double tol_v, double* again, double* err_f,
                                  double* err_r);
 
+// The vehicles' arrays the resistance pass reads (TrainModel::vehicle_batch).
+struct VehiclePointers {
+  const double *mass, *davis_a, *davis_b, *davis_c, *hold, *inv_inertia;
+};
+
+// The resistances and net forces of vehicles [0, n - n % 4), the last pass of
+// EvaluateForces (simulation.cc) for a train without air-brake forces: writes
+// hold_N, force_N, accel and, per vehicle, the propulsion and curving powers
+// (0 for a vehicle held at rest) for the caller to sum in order. The same operations
+// in the same order as that pass. Returns the count done.
+std::size_t VehiclesAvx2(const VehiclePointers& k, std::size_t n, const double* v, const double* drive,
+                         const double* curving, const unsigned char* stuck, double* hold, double* force,
+                         double* accel, double* propulsion_W, double* curving_W);
+
 // The trip's divergence guard (TripLoop::Diverged in simulation.cc): true when any
 // position or velocity is not finite, any |acceleration| exceeds a_lim or any
 // |coupler force| exceeds f_lim (NaN fails every comparison).

@@ -154,6 +154,34 @@ std::size_t ConnectionErrorsAvx2(const BatchPointers& b, std::size_t nc, const d
   return end;
 }
 
+std::size_t VehiclesAvx2(const VehiclePointers& k, std::size_t n, const double* v, const double* drive,
+                         const double* curving, const unsigned char* stuck, double* hold, double* force,
+                         double* accel, double* propulsion_W, double* curving_W) {
+  const Vd zero = Splat(0.0), one = Splat(1.0), minus_one = Splat(-1.0);
+  const double g = 9.80665;  // units::kGravity_mps2 (units.h is not included here)
+  const std::size_t end = n - n % kLanes;
+  for (std::size_t i = 0; i < end; i += kLanes) {
+    const Vd vi = Load(v + i);
+    const Vd speed = Abs(vi);
+    const Vd mass = Load(k.mass + i);
+    // PropulsionResistance (forces.h): Davis in N/kN with v in km/h
+    const Vd vk = (vi < zero ? -vi : vi) * 3.6;
+    const Vd w0 = Load(k.davis_a + i) + Load(k.davis_b + i) * vk + Load(k.davis_c + i) * vk * vk;
+    const Vd Rp = w0 / 1000.0 * mass * g;
+    const Vd Rc = Load(curving + i) * mass * g;  // CurvingResistance
+    const Vd dr = Load(drive + i);
+    Store(hold + i, Load(k.hold + i) + Rc + zero);
+    const Vm held = Vm{stuck[i], stuck[i + 1], stuck[i + 2], stuck[i + 3]} != 0;
+    const Vd dir = vi > zero ? one : (vi < zero ? minus_one : (dr > zero ? one : minus_one));
+    const Vd F = held ? zero : dr - dir * (Rp + Rc + zero);
+    Store(force + i, F);
+    Store(accel + i, F * Load(k.inv_inertia + i));
+    Store(propulsion_W + i, held ? zero : Rp * speed);
+    Store(curving_W + i, held ? zero : Rc * speed);
+  }
+  return end;
+}
+
 bool AnyOutOfBoundsAvx2(const double* x, const double* v, const double* accel, std::size_t n, double a_lim,
                         const double* force, std::size_t nc, double f_lim) {
   // counts rather than a flag, so that the compiler vectorises the loops

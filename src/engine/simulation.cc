@@ -34,7 +34,7 @@ Workspace::Workspace(const TrainModel& m) { Resize(m); }
 
 void Workspace::Resize(const TrainModel& m) {
   const std::size_t n = m.n_vehicles(), c = m.n_connections();
-  for (auto* a : {&force_N, &accel_mps2, &drive_N, &hold_N, &brake_pressure_Pa, &curving_ratio, &x1, &v1, &k1x, &k1v, &k2x, &k2v, &k3x, &k3v,
+  for (auto* a : {&force_N, &accel_mps2, &drive_N, &hold_N, &brake_pressure_Pa, &curving_ratio, &propulsion_W, &curving_W, &x1, &v1, &k1x, &k1v, &k2x, &k2v, &k3x, &k3v,
                   &force_start_N, &tri_a, &tri_b, &tri_r, &tri_cp})
     a->assign(n, 0.0);
   for (auto* a : {&delta_m, &delta_rate_mps, &coupler_N, &K_N_per_m, &C_Ns_per_m, &friction_decay, &error_flags}) a->assign(c, 0.0);
@@ -137,7 +137,24 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
     p.dynamic_brake += Fdb * std::abs(vi);
     if (braking) brake_pressure[i] = PhasePressure(m.air_brake.curves, independent[i], t);
   }
-  for (std::size_t i = 0; i < n; ++i) {
+  std::size_t done = 0;
+#if defined(HAULSIM_AVX2_KERNEL)
+  if (!braking && ConnectionKernelVectorised()) {
+    // four at a time; the powers summed in order here, so the sums are the loop's
+    const VehicleBatch& vb = m.vehicle_batch;
+    const kernel::VehiclePointers kp{vb.mass_kg.data(), vb.davis_a.data(), vb.davis_b.data(), vb.davis_c.data(),
+                                     vb.hold_N.data(),  vb.inv_inertia_per_kg.data()};
+    const double* pw_p = ws.propulsion_W.data();
+    const double* pw_c = ws.curving_W.data();
+    done = kernel::VehiclesAvx2(kp, n, v, drive_N, curving, stuck, hold_N, force, accel, ws.propulsion_W.data(),
+                                ws.curving_W.data());
+    for (std::size_t i = 0; i < done; ++i) {
+      p.propulsion += pw_p[i];
+      p.curving += pw_c[i];
+    }
+  }
+#endif
+  for (std::size_t i = done; i < n; ++i) {
     const VehicleConstants& k = vc[i];
     const double vi = v[i];
     const double speed = std::abs(vi);

@@ -50,6 +50,7 @@ struct Workspace {
   // force evaluation outputs (vehicles)
   std::vector<double> force_N, accel_mps2, drive_N, hold_N, brake_pressure_Pa;
   std::vector<double> curving_ratio;  // scratch: w_r / 1000 of each vehicle's track
+  std::vector<double> propulsion_W, curving_W;  // scratch: each vehicle's resistance powers
   // force evaluation outputs (connections)
   std::vector<double> delta_m, delta_rate_mps, coupler_N, K_N_per_m, C_Ns_per_m;
   std::vector<double> friction_decay;  // scratch: exp(-|v| / v_s) of each connection

@@ -89,6 +89,16 @@ void DeriveArrays(TrainModel& m) {
   m.connection_constants.resize(m.connections.size());
   for (std::size_t i = 0; i < m.connections.size(); ++i) m.connection_constants[i] = DeriveConnection(m.connections[i]);
   m.connection_batch = DeriveConnectionBatch(m.connection_constants);
+  VehicleBatch& vb = m.vehicle_batch;
+  vb = VehicleBatch{};
+  for (const VehicleConstants& k : m.vehicle_constants) {
+    vb.mass_kg.push_back(k.resistance.mass_kg);
+    vb.davis_a.push_back(k.resistance.davis.a_N_per_kN);
+    vb.davis_b.push_back(k.resistance.davis.b_N_per_kN_per_kmh);
+    vb.davis_c.push_back(k.resistance.davis.c_N_per_kN_per_kmh2);
+    vb.hold_N.push_back(k.hold_N);
+    vb.inv_inertia_per_kg.push_back(k.inv_inertia_per_kg);
+  }
 }
 
 namespace {
@@ -160,7 +170,7 @@ void Validate(const TrainModel& m) {
   if (m.spacing_m.size() != m.connections.size())
     throw ModelError("connections", "spacing does not match the connections (DeriveArrays not run?)");
   if (m.connection_constants.size() != m.connections.size() || m.connection_batch.size() != m.connections.size() ||
-      m.vehicle_constants.size() != n)
+      m.vehicle_constants.size() != n || m.vehicle_batch.mass_kg.size() != n)
     throw ModelError("connections", "the derived constants do not match the records (DeriveArrays not run?)");
   // the library types, then every vehicle as the engine reads it
   for (const VehicleType& t : m.types)

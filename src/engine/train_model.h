@@ -111,6 +111,12 @@ struct VehicleConstants {
   double inv_inertia_per_kg = 0.0;   // 1 / (m (1 + rotating fraction)), for the acceleration output
 };
 
+// The vehicle constants of the resistance pass as a structure of arrays (entry i is
+// vehicle i), for the vectorised pass (connection_kernel.h).
+struct VehicleBatch {
+  std::vector<double> mass_kg, davis_a, davis_b, davis_c, hold_N, inv_inertia_per_kg;
+};
+
 // The model is built in two layers. The records (`types`, `gears` and the per-element
 // copies `vehicles` and `connections`) hold every parameter as set; the arrays below
 // them are what the integrator reads, derived from the records by DeriveArrays. A
@@ -141,6 +147,7 @@ struct TrainModel {
   std::vector<LocomotiveParams> locos;
   std::vector<int> loco_vehicle;    // vehicle index of each loco
   std::vector<VehicleConstants> vehicle_constants;
+  VehicleBatch vehicle_batch;  // the same as a structure of arrays
   // Derived per-connection constants (DeriveConnection of each of `connections`).
   std::vector<ConnectionConstants> connection_constants;
   // The same as a structure of arrays for the vectorised evaluation (connection_batch.h).

@@ -113,10 +113,11 @@ TEST(ConnectionBatch, EveryKernelGivesEquationOneToTheBit) {
   if (!ConnectionKernelVectorised()) GTEST_LOG_(INFO) << "no AVX2 here: both kernels ran one by one";
 }
 
-// A whole trip through both kernels (force evaluation and the step's error
-// estimate): a slack run-out under full traction, then a run-in under the dynamic
-// brake, with two look-up-table connections and one spring exponent of 1.5 in the
-// train. Every output, to the bit.
+// A whole trip through both kernels (connection forces, the resistance pass, the
+// step's error estimate and the divergence guard): a start from rest on a curve
+// (vehicles held, then breaking away), a slack run-out under full traction, then a
+// run-in under the dynamic brake, with two look-up-table connections and one spring
+// exponent of 1.5 in the train. Every output, to the bit.
 TEST(ConnectionBatch, TripIsTheSameThroughEitherKernel) {
   VehicleType loco = testing::Wagon(138e3);
   loco.name = "loco";
@@ -131,7 +132,11 @@ TEST(ConnectionBatch, TripIsTheSameThroughEitherKernel) {
   std::vector<std::uint16_t> seq(gears.size() + 1, 1);
   seq[0] = 0;
   // every connection its own gear of Gears(): tables, pow, both smoothings
-  TrainModel m = AssembleTrain({loco, testing::Wagon(100e3)}, seq, gears, testing::LevelRoute(5000.0));
+  // part of the train on a 400 m curve at the start, then a rising grade
+  const double limit = units::KmhToMps(100.0);
+  const Route route({RoutePoint{0.0, 0.0, 0.0, limit}, RoutePoint{900.0, 0.0, 400.0, limit},
+                     RoutePoint{1100.0, 0.0, 0.0, limit}, RoutePoint{5000.0, 20.0, 0.0, limit}});
+  TrainModel m = AssembleTrain({loco, testing::Wagon(100e3)}, seq, gears, route);
   m.initial.front_position_m = 1000.0;
   m.initial.couplers = CouplerStart::kBunched;
   m.initial.speed_mps.assign(seq.size(), 0.0);
@@ -157,6 +162,10 @@ TEST(ConnectionBatch, TripIsTheSameThroughEitherKernel) {
   EXPECT_GT(a.summary.max_draft_force_N, 100e3);  // the slack ran out
   EXPECT_GT(a.summary.max_buff_force_N, 100e3);   // and in again
   EXPECT_EQ(Bits(a.energy.draft_gear), Bits(b.energy.draft_gear));
+  EXPECT_EQ(Bits(a.energy.propulsion_resistance), Bits(b.energy.propulsion_resistance));
+  EXPECT_EQ(Bits(a.energy.curving_resistance), Bits(b.energy.curving_resistance));
+  EXPECT_GT(a.energy.curving_resistance, 0.0);
+  EXPECT_EQ(Bits(a.energy.kinetic), Bits(b.energy.kinetic));
   for (std::size_t i = 0; i < gears.size(); ++i) {
     EXPECT_EQ(Bits(a.envelopes.max_force_N[i]), Bits(b.envelopes.max_force_N[i])) << "connection " << i;
     EXPECT_EQ(Bits(a.envelopes.min_force_N[i]), Bits(b.envelopes.min_force_N[i])) << "connection " << i;
