@@ -133,11 +133,15 @@ void ChainRhs(const TrainModel& m, Workspace& ws, const double* __restrict rx, c
   } else {
     for (std::size_t i = 0; i < n; ++i) r[i] = F[i] - 0.0;  // as F - (stage 2 term 0)
   }
-  for (std::size_t j = 0; j + 1 < n; ++j) {
-    const double f = gh * K[j] * (rx[j] - rx[j + 1]);
-    r[j] -= f;
-    r[j + 1] += f;
-  }
+  if (n < 2) return;
+  // The coupler terms f_j = g h K_j (rx_j - rx_{j+1}) pull vehicle j back and j + 1
+  // on. A walk along the train adds each vehicle's front term (+f_{j-1}) before its
+  // rear one (-f_j); element-wise, in that order, the sums are the walk's to the bit.
+  double* __restrict f = ws.chain_terms.data();
+  for (std::size_t j = 0; j + 1 < n; ++j) f[j] = gh * K[j] * (rx[j] - rx[j + 1]);
+  r[0] -= f[0];
+  for (std::size_t i = 1; i + 1 < n; ++i) r[i] = r[i] + f[i - 1] - f[i];
+  r[n - 1] += f[n - 2];
 }
 
 double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {

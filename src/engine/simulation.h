@@ -71,6 +71,7 @@ struct Workspace {
   PowerTerms power_start;
   // tridiagonal system
   std::vector<double> tri_a, tri_b, tri_r, tri_cp;
+  std::vector<double> chain_terms;  // scratch: the coupler terms of the system's right-hand side
 };
 
 // Initial state from model.initial (positions from the front position and spacing).
