@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include "app/calibrate_command.h"
 #include "app/drive_command.h"
@@ -14,6 +15,7 @@
 #ifdef HAULSIM_WITH_MPI
 #include "app/mpi_sweep.h"
 #endif
+#include "engine/connection_batch.h"
 #include "io/hdf5_file.h"
 #include "io/parameters.h"
 #include "sweep/statistics.h"
@@ -24,6 +26,17 @@ namespace {
 int Main(int argc, char** argv) {
   // a write beyond `ulimit -f` fails with EFBIG (a clean error) instead of killing us
   std::signal(SIGXFSZ, SIG_IGN);
+  // HAULSIM_KERNELS=scalar: the connections one by one, as on a processor without
+  // AVX2 (the results are the same to the bit; for checks and side-by-side timings)
+  if (const char* k = std::getenv("HAULSIM_KERNELS")) {
+    const std::string v = k;
+    if (v == "scalar") {
+      haulsim::UseScalarConnectionKernels(true);
+    } else if (!v.empty() && v != "auto") {
+      std::cerr << "error: environment variable HAULSIM_KERNELS = \"" << v << "\" (allowed: auto, scalar)\n";
+      return 2;
+    }
+  }
   CLI::App app{"haulsim " HAULSIM_VERSION ": longitudinal dynamics and energy analysis of heavy-haul trains"};
   app.require_subcommand(1);
   app.set_version_flag("--version", HAULSIM_VERSION);

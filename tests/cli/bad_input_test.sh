@@ -313,6 +313,15 @@ ARGS=("$BASE" --set driving.mode=schedule --set driving.schedule_file=over_reduc
 FRAGS=("over_reduction.csv:3" "650 kPa" "cannot exceed the brake-pipe pressure")
 check air_brake_reduction_beyond_pipe
 
+# --- environment ---------------------------------------------------------------------
+
+new_case
+export HAULSIM_KERNELS=avx512
+ARGS=("$BASE")
+FRAGS=("environment variable HAULSIM_KERNELS" "avx512" "allowed: auto, scalar")
+check bad_kernels_variable
+unset HAULSIM_KERNELS
+
 echo
 if [ "$failures" -ne 0 ]; then
   echo "$failures case(s) failed"
