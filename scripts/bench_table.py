@@ -137,16 +137,23 @@ def main():
     # the default and the RK4 baseline alternate, run by run, so that a change of the
     # machine's speed falls on both alike; the speed-up is the median of the pairs'
     # ratios, each pair measured back to back
-    solvers = [("default (rosenbrock2, 1 kN, 1e-4 m/s)", []),
+    # (the third row: the default with the one-by-one code of processors without AVX2,
+    # HAULSIM_KERNELS=scalar; its results are the default's to the bit)
+    scalar_env = dict(os.environ, HAULSIM_KERNELS="scalar")
+    solvers = [("default (rosenbrock2, 1 kN, 1e-4 m/s)", [], None),
                ("RK4, fixed 1 ms (baseline)", ["--set", "solver.scheme=rk4", "--set", "solver.adaptive=false",
-                                               "--set", "solver.step_s=0.001", "--set", "solver.min_step_s=1e-6"])]
+                                               "--set", "solver.step_s=0.001", "--set", "solver.min_step_s=1e-6"],
+                None),
+               ("default, kernels one by one", [], scalar_env)]
     seg_walls = [[] for _ in solvers]
     seg_out = [os.path.join(tmp, f"t{k}.h5") for k in range(len(solvers))]
     for _ in range(a.runs):
-        for k, (_label, extra) in enumerate(solvers):
-            w, _p = run([hs, "run", TRIP, "-o", seg_out[k], "-q"] + replay + extra)
+        for k, (_label, extra, env) in enumerate(solvers):
+            w, _p = run([hs, "run", TRIP, "-o", seg_out[k], "-q"] + replay + extra, env=env)
             seg_walls[k].append(w)
-    cases = [(label, statistics.median(seg_walls[k]), Trip(seg_out[k])) for k, (label, _e) in enumerate(solvers)]
+    cases = [(label, statistics.median(seg_walls[k]), Trip(seg_out[k])) for k, (label, _e, _v) in enumerate(solvers)]
+    if not np.array_equal(cases[2][2].env_max, cases[0][2].env_max) or cases[2][2].steps != cases[0][2].steps:
+        sys.exit("bench: HAULSIM_KERNELS=scalar gave another trip than the default (the kernels must agree to the bit)")
     speedup = [statistics.median(rk / w for w, rk in zip(seg_walls[k], seg_walls[1])) for k in range(len(solvers))]
     print(f"\nhaulsim speed and accuracy ({os.cpu_count()} cores; medians of {a.runs} runs; "
           f"case-study trip, first {a.segment:g} s, recorded controls replayed)\n")
@@ -166,7 +173,11 @@ def main():
           " (relative to that connection's peak), the worst energy term; the floor row is the reference\n"
           "  recomputed with every wagon 1e-6 heavier: differences of that size are the trip's own sensitivity\n"
           "  vs RK4: the median of the runs' back-to-back ratios (" +
-          ", ".join(f"{rk / w:.1f}x" for w, rk in zip(seg_walls[0], seg_walls[1])) + ")")
+          ", ".join(f"{rk / w:.1f}x" for w, rk in zip(seg_walls[0], seg_walls[1])) + ")\n"
+          "  kernels one by one (HAULSIM_KERNELS=scalar, as on a processor without AVX2): the default's results to the"
+          " bit; its wall time over the default's, run by run: " +
+          ", ".join(f"{sc / w:.3f}" for w, sc in zip(seg_walls[0], seg_walls[2])) +
+          f" (median {statistics.median(sc / w for w, sc in zip(seg_walls[0], seg_walls[2])):.3f})")
 
     if not a.quick:
         # the whole trip, recording its controls (a replay is bit-identical to the run),
