@@ -1,9 +1,9 @@
 #include "engine/connection_batch.h"
 
-#include "engine/connection_kernel.h"
-
 #include <atomic>
 #include <cmath>
+
+#include "engine/connection_kernel.h"
 
 namespace haulsim {
 

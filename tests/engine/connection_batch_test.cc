@@ -119,15 +119,7 @@ TEST(ConnectionBatch, EveryKernelGivesEquationOneToTheBit) {
 // run-in under the dynamic brake, with two look-up-table connections and one spring
 // exponent of 1.5 in the train. Every output, to the bit.
 TEST(ConnectionBatch, TripIsTheSameThroughEitherKernel) {
-  VehicleType loco = testing::Wagon(138e3);
-  loco.name = "loco";
-  loco.kind = VehicleKind::kLocomotive;
-  loco.length_m = 20.0;
-  loco.loco.traction.max_force_N = 500e3;
-  loco.loco.traction.max_power_W = 9.6e6;
-  loco.loco.dynamic_brake.max_force_N = 400e3;
-  loco.loco.dynamic_brake.max_power_W = 9.6e6;
-  loco.loco.dynamic_brake.fade_speed_mps = 1.0;
+  const VehicleType loco = testing::SlackTestLocomotive();
   std::vector<DraftGearParams> gears = Gears();
   std::vector<std::uint16_t> seq(gears.size() + 1, 1);
   seq[0] = 0;

@@ -21,18 +21,11 @@ namespace haulsim {
 namespace {
 
 using testing::LevelRoute;
+using testing::SlackTestLocomotive;
 using testing::Wagon;
 
 TrainModel RunInModel(double force_tolerance_N) {
-  VehicleType loco = Wagon(138e3);
-  loco.name = "loco";
-  loco.kind = VehicleKind::kLocomotive;
-  loco.length_m = 20.0;
-  loco.loco.traction.max_force_N = 500e3;
-  loco.loco.traction.max_power_W = 9.6e6;
-  loco.loco.dynamic_brake.max_force_N = 400e3;
-  loco.loco.dynamic_brake.max_power_W = 9.6e6;
-  loco.loco.dynamic_brake.fade_speed_mps = 1.0;
+  const VehicleType loco = SlackTestLocomotive();
   std::vector<std::uint16_t> seq(21, 1);
   seq[0] = 0;
   TrainModel m = AssembleTrain({loco, Wagon(100e3)}, seq, {DraftGearParams{}}, {}, LevelRoute(5000.0));

@@ -26,6 +26,21 @@ inline VehicleType Wagon(double mass_kg, bool resistance = true) {
   return t;
 }
 
+// A 138 t locomotive with 500 kN of traction and 400 kN of dynamic brake (9.6 MW
+// each, the brake fading below 1 m/s): enough to run a train's slack out and in.
+inline VehicleType SlackTestLocomotive() {
+  VehicleType loco = Wagon(138e3);
+  loco.name = "loco";
+  loco.kind = VehicleKind::kLocomotive;
+  loco.length_m = 20.0;
+  loco.loco.traction.max_force_N = 500e3;
+  loco.loco.traction.max_power_W = 9.6e6;
+  loco.loco.dynamic_brake.max_force_N = 400e3;
+  loco.loco.dynamic_brake.max_power_W = 9.6e6;
+  loco.loco.dynamic_brake.fade_speed_mps = 1.0;
+  return loco;
+}
+
 // Two wagons, vehicle 1 striking the standing vehicle 0 at v0 (buff impact).
 inline TrainModel ImpactModel(double v0_mps, const DraftGearParams& gear, double mass_kg = 93e3,
                               bool resistance = false, double step_s = 2.5e-4) {
