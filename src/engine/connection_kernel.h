@@ -52,6 +52,16 @@ std::size_t VehiclesAvx2(const VehiclePointers& k, std::size_t n, const double* 
                          const double* curving, const unsigned char* stuck, double* hold, double* force,
                          double* accel, double* propulsion_W, double* curving_W);
 
+// The element-wise loops of the rosenbrock2 step (step_loops.h), compiled for AVX2.
+void Stage1Avx2(std::size_t n, double gh, double h, const double* x, const double* v, const double* k1v, double* k1x,
+                double* x1, double* v1);
+void Stage2RxAvx2(std::size_t n, const double* v1, const double* k1x, double* k2x);
+void ChainRhsAvx2(std::size_t n, double gh, const double* F, const double* M, const double* K, const double* rx,
+                  const double* k1v, double* f, double* r);
+double UpdateAvx2(std::size_t n, double h, double gh, double tol_v, double rel, const double* k1x, const double* k1v,
+                  double* k2x, const double* k2v, double* ex, double* ev, double* ratio, double* x_start, double* x,
+                  double* v);
+
 // The trip's divergence guard (TripLoop::Diverged in simulation.cc): true when any
 // position or velocity is not finite, any |acceleration| exceeds a_lim or any
 // |coupler force| exceeds f_lim (NaN fails every comparison).

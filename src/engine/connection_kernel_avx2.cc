@@ -1,6 +1,7 @@
 // Compiled with -mavx2 -ffp-contract=off (src/engine/CMakeLists.txt): AVX2 selects,
 // no fused multiply-adds, so every lane computes what the scalar code computes.
 #include "engine/connection_kernel.h"
+#include "engine/step_loops.h"
 
 #include <cstdint>
 
@@ -180,6 +181,23 @@ std::size_t VehiclesAvx2(const VehiclePointers& k, std::size_t n, const double* 
     Store(curving_W + i, held ? zero : Rc * speed);
   }
   return end;
+}
+
+void Stage1Avx2(std::size_t n, double gh, double h, const double* x, const double* v, const double* k1v, double* k1x,
+                double* x1, double* v1) {
+  step_loops::Stage1(n, gh, h, x, v, k1v, k1x, x1, v1);
+}
+void Stage2RxAvx2(std::size_t n, const double* v1, const double* k1x, double* k2x) {
+  step_loops::Stage2Rx(n, v1, k1x, k2x);
+}
+void ChainRhsAvx2(std::size_t n, double gh, const double* F, const double* M, const double* K, const double* rx,
+                  const double* k1v, double* f, double* r) {
+  step_loops::ChainRhs(n, gh, F, M, K, rx, k1v, f, r);
+}
+double UpdateAvx2(std::size_t n, double h, double gh, double tol_v, double rel, const double* k1x, const double* k1v,
+                  double* k2x, const double* k2v, double* ex, double* ev, double* ratio, double* x_start, double* x,
+                  double* v) {
+  return step_loops::Update(n, h, gh, tol_v, rel, k1x, k1v, k2x, k2v, ex, ev, ratio, x_start, x, v);
 }
 
 bool AnyOutOfBoundsAvx2(const double* x, const double* v, const double* accel, std::size_t n, double a_lim,

@@ -16,6 +16,7 @@
 
 #include "engine/connection_kernel.h"
 #include "engine/simulation.h"
+#include "engine/step_loops.h"
 
 namespace haulsim {
 namespace {
@@ -117,31 +118,15 @@ void SolveChain(const TrainModel& m, Workspace& ws, double* kv) {
   }
 }
 
-// rhs_i = F_i - 2 M_i k1v_i (stage 2) + g h (K rx)_i
-// (The arrays are distinct workspace and model vectors: the restrict-qualified
-// pointers here and in StepRos2 tell the compiler so, and the element-wise loops
-// vectorise; the operations, and so the results, are those of the plain loops.)
-void ChainRhs(const TrainModel& m, Workspace& ws, const double* __restrict rx, const double* __restrict k1v,
-              double gh) {
+// rhs_i = F_i - 2 M_i k1v_i (stage 2) + g h (K rx)_i (step_loops.h)
+void ChainRhs(const TrainModel& m, Workspace& ws, const double* rx, const double* k1v, double gh, bool avx2) {
   const std::size_t n = m.n_vehicles();
-  double* __restrict r = ws.tri_r.data();
-  const double* __restrict F = ws.force_N.data();
-  const double* __restrict M = m.inertia_kg.data();
-  const double* __restrict K = ws.K_N_per_m.data();
-  if (k1v) {
-    for (std::size_t i = 0; i < n; ++i) r[i] = F[i] - 2.0 * M[i] * k1v[i];
-  } else {
-    for (std::size_t i = 0; i < n; ++i) r[i] = F[i] - 0.0;  // as F - (stage 2 term 0)
-  }
-  if (n < 2) return;
-  // The coupler terms f_j = g h K_j (rx_j - rx_{j+1}) pull vehicle j back and j + 1
-  // on. A walk along the train adds each vehicle's front term (+f_{j-1}) before its
-  // rear one (-f_j); element-wise, in that order, the sums are the walk's to the bit.
-  double* __restrict f = ws.chain_terms.data();
-  for (std::size_t j = 0; j + 1 < n; ++j) f[j] = gh * K[j] * (rx[j] - rx[j + 1]);
-  r[0] -= f[0];
-  for (std::size_t i = 1; i + 1 < n; ++i) r[i] = r[i] + f[i - 1] - f[i];
-  r[n - 1] += f[n - 2];
+  const double *F = ws.force_N.data(), *M = m.inertia_kg.data(), *K = ws.K_N_per_m.data();
+#if defined(HAULSIM_AVX2_KERNEL)
+  if (avx2) return kernel::ChainRhsAvx2(n, gh, F, M, K, rx, k1v, ws.chain_terms.data(), ws.tri_r.data());
+#endif
+  (void)avx2;
+  step_loops::ChainRhs(n, gh, F, M, K, rx, k1v, ws.chain_terms.data(), ws.tri_r.data());
 }
 
 double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
@@ -151,29 +136,33 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   // stage 1: W k1 = f(y_n); ws holds f(y_n) and J (kept for a retry)
   const PowerTerms p1 = ws.power_start = ws.power;
   std::copy(ws.force_N.begin(), ws.force_N.end(), ws.force_start_N.begin());
+  // the element-wise loops (step_loops.h) four at a time where the processor has AVX2
+  const bool avx2 = ConnectionKernelVectorised();
   FactorChain(m, s, ws, gh);
-  ChainRhs(m, ws, s.v.data(), nullptr, gh);
+  ChainRhs(m, ws, s.v.data(), nullptr, gh, avx2);
   SolveChain(m, ws, ws.k1v.data());
-  double* __restrict k1x = ws.k1x.data();
-  double* __restrict k1v = ws.k1v.data();
-  double* __restrict k2x = ws.k2x.data();
-  double* __restrict k2v = ws.k2v.data();
-  double* __restrict x1 = ws.x1.data();
-  double* __restrict v1 = ws.v1.data();
-  {
-    const double* __restrict x = s.x.data();
-    const double* __restrict v = s.v.data();
-    for (std::size_t i = 0; i < n; ++i) {
-      k1x[i] = v[i] + gh * k1v[i];
-      x1[i] = x[i] + h * k1x[i];
-      v1[i] = v[i] + h * k1v[i];
-    }
-  }
+  double* k1x = ws.k1x.data();
+  double* k1v = ws.k1v.data();
+  double* k2x = ws.k2x.data();
+  double* k2v = ws.k2v.data();
+  double* x1 = ws.x1.data();
+  double* v1 = ws.v1.data();
+#if defined(HAULSIM_AVX2_KERNEL)
+  if (avx2)
+    kernel::Stage1Avx2(n, gh, h, s.x.data(), s.v.data(), k1v, k1x, x1, v1);
+  else
+#endif
+    step_loops::Stage1(n, gh, h, s.x.data(), s.v.data(), k1v, k1x, x1, v1);
   // stage 2: W k2 = f(y_n + h k1) - 2 k1 (J kept from stage 1)
   EvaluateForces(m, s, x1, v1, s.t_s + h, ws, false);
   const PowerTerms p2 = ws.power;
-  for (std::size_t i = 0; i < n; ++i) k2x[i] = v1[i] - 2.0 * k1x[i];  // rx of stage 2
-  ChainRhs(m, ws, k2x, k1v, gh);
+#if defined(HAULSIM_AVX2_KERNEL)
+  if (avx2)
+    kernel::Stage2RxAvx2(n, v1, k1x, k2x);
+  else
+#endif
+    step_loops::Stage2Rx(n, v1, k1x, k2x);  // rx of stage 2
+  ChainRhs(m, ws, k2x, k1v, gh, avx2);
   SolveChain(m, ws, k2v);
   // Local error estimate against the embedded first-order solution y_n + h k1:
   // e = h (k1 + k2) / 2. It is held within tolerance on every velocity, on every
@@ -188,26 +177,19 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   const double tol_v = o.tolerance_mps, inv_tol_f = 1.0 / o.force_tolerance_N;
   // the vehicles: errors e = (ex, ev), the new state, and each velocity's error;
   // x1 (stage 2's positions, done with) keeps the positions at the step's start
-  double* __restrict ex = ws.k3x.data();
-  double* __restrict ev = ws.k3v.data();
-  double* __restrict x_start = x1;
-  double* __restrict ratio = v1;  // and v1 each velocity's error over its tolerance
-  {
-    double* __restrict x = s.x.data();
-    double* __restrict v = s.v.data();
-    const double rel = o.relative_tolerance;
-    for (std::size_t i = 0; i < n; ++i) {
-      k2x[i] += gh * k2v[i];
-      ev[i] = 0.5 * h * (k1v[i] + k2v[i]);
-      ex[i] = 0.5 * h * (k1x[i] + k2x[i]);
-      ratio[i] = std::abs(ev[i]) / (tol_v + rel * std::abs(v[i]));
-      x_start[i] = x[i];
-      x[i] += h * (1.5 * k1x[i] + 0.5 * k2x[i]);
-      v[i] += h * (1.5 * k1v[i] + 0.5 * k2v[i]);
-    }
-  }
+  double* ex = ws.k3x.data();
+  double* ev = ws.k3v.data();
+  double* x_start = x1;
+  double* ratio = v1;  // and v1 each velocity's error over its tolerance
   double err_v = 0.0, err_f = 0.0, err_r = 0.0;
-  for (std::size_t i = 0; i < n; ++i) err_v = std::max(err_v, ratio[i]);
+#if defined(HAULSIM_AVX2_KERNEL)
+  if (avx2)
+    err_v = kernel::UpdateAvx2(n, h, gh, tol_v, o.relative_tolerance, k1x, k1v, k2x, k2v, ex, ev, ratio, x_start,
+                               s.x.data(), s.v.data());
+  else
+#endif
+    err_v = step_loops::Update(n, h, gh, tol_v, o.relative_tolerance, k1x, k1v, k2x, k2v, ex, ev, ratio, x_start,
+                               s.x.data(), s.v.data());
   // the connections
   const double* x = s.x.data();
   auto connection = [&](std::size_t j) {
@@ -233,7 +215,7 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   const std::size_t nc = n - 1;
   std::size_t done = 0;
 #if defined(HAULSIM_AVX2_KERNEL)
-  if (ConnectionKernelVectorised()) {
+  if (avx2) {
     // four at a time; the connections flagged again (another region reached, or a
     // look-up-table gear) once more one by one: their errors are at least the pass's,
     // and max is exact in any order, so the result is the loop's below

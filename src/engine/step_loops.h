@@ -1,0 +1,74 @@
+// The element-wise loops of the rosenbrock2 step (StepRos2 in integrator.cc), written
+// once and compiled twice: in integrator.cc for the x86-64 baseline, and in
+// connection_kernel_avx2.cc for AVX2 (chosen at run time, connection_kernel.h). They
+// have internal linkage in each file, so neither copy can stand in for the other, and
+// this header includes nothing with inline functions. Plain IEEE arithmetic on
+// restrict-qualified arrays, which the compiler vectorises: the same numbers either
+// way (tests/engine/connection_batch_test.cc runs a trip both ways).
+#pragma once
+
+#include <cstddef>
+
+namespace haulsim::step_loops {
+namespace {
+
+// Stage 1's end point: k1x = v + g h k1v, x1 = x + h k1x, v1 = v + h k1v.
+inline void Stage1(std::size_t n, double gh, double h, const double* __restrict x, const double* __restrict v,
+                   const double* __restrict k1v, double* __restrict k1x, double* __restrict x1,
+                   double* __restrict v1) {
+  for (std::size_t i = 0; i < n; ++i) {
+    k1x[i] = v[i] + gh * k1v[i];
+    x1[i] = x[i] + h * k1x[i];
+    v1[i] = v[i] + h * k1v[i];
+  }
+}
+
+// Stage 2's position part of the right-hand side: k2x = v1 - 2 k1x.
+inline void Stage2Rx(std::size_t n, const double* __restrict v1, const double* __restrict k1x,
+                     double* __restrict k2x) {
+  for (std::size_t i = 0; i < n; ++i) k2x[i] = v1[i] - 2.0 * k1x[i];
+}
+
+// The linear system's right-hand side: r = F - 2 M k1v (stage 2; F - 0.0 for stage 1,
+// k1v null) + g h (K rx). The coupler terms f_j = g h K_j (rx_j - rx_{j+1}) pull
+// vehicle j back and j + 1 on. A walk along the train adds each vehicle's front term
+// (+f_{j-1}) before its rear one (-f_j); element-wise, in that order, the sums are the
+// walk's to the bit. f is scratch of n - 1.
+inline void ChainRhs(std::size_t n, double gh, const double* __restrict F, const double* __restrict M,
+                     const double* __restrict K, const double* __restrict rx, const double* __restrict k1v,
+                     double* __restrict f, double* __restrict r) {
+  if (k1v) {
+    for (std::size_t i = 0; i < n; ++i) r[i] = F[i] - 2.0 * M[i] * k1v[i];
+  } else {
+    for (std::size_t i = 0; i < n; ++i) r[i] = F[i] - 0.0;  // as F - (stage 2 term 0)
+  }
+  if (n < 2) return;
+  for (std::size_t j = 0; j + 1 < n; ++j) f[j] = gh * K[j] * (rx[j] - rx[j + 1]);
+  r[0] -= f[0];
+  for (std::size_t i = 1; i + 1 < n; ++i) r[i] = r[i] + f[i - 1] - f[i];
+  r[n - 1] += f[n - 2];
+}
+
+// The new state and the vehicles' errors against the embedded first-order solution:
+// k2x += g h k2v, e = h (k1 + k2) / 2, each velocity's error over its tolerance,
+// the start positions kept, y += h (1.5 k1 + 0.5 k2). Returns the largest ratio.
+inline double Update(std::size_t n, double h, double gh, double tol_v, double rel, const double* __restrict k1x,
+                     const double* __restrict k1v, double* __restrict k2x, const double* __restrict k2v,
+                     double* __restrict ex, double* __restrict ev, double* __restrict ratio,
+                     double* __restrict x_start, double* __restrict x, double* __restrict v) {
+  for (std::size_t i = 0; i < n; ++i) {
+    k2x[i] += gh * k2v[i];
+    ev[i] = 0.5 * h * (k1v[i] + k2v[i]);
+    ex[i] = 0.5 * h * (k1x[i] + k2x[i]);
+    ratio[i] = __builtin_fabs(ev[i]) / (tol_v + rel * __builtin_fabs(v[i]));
+    x_start[i] = x[i];
+    x[i] += h * (1.5 * k1x[i] + 0.5 * k2x[i]);
+    v[i] += h * (1.5 * k1v[i] + 0.5 * k2v[i]);
+  }
+  double err_v = 0.0;
+  for (std::size_t i = 0; i < n; ++i) err_v = err_v < ratio[i] ? ratio[i] : err_v;  // std::max(err_v, ratio[i])
+  return err_v;
+}
+
+}  // namespace
+}  // namespace haulsim::step_loops
