@@ -62,6 +62,12 @@ double UpdateAvx2(std::size_t n, double h, double gh, double tol_v, double rel, 
                   double* k2x, const double* k2v, double* ex, double* ev, double* ratio, double* x_start, double* x,
                   double* v);
 
+// The peak search's loops (step_loops.h), compiled for AVX2.
+void TurnsAvx2(std::size_t nc, const double* v_prev, const double* rate, double* flags);
+void EnvelopesAvx2(std::size_t nc, const double* force, const double* defl, double* f_hi, double* f_lo, double* d_hi,
+                   double* d_lo, double* f_prev, double* hi, double* lo);
+void AccelerationEnvelopesAvx2(std::size_t n, const double* accel, double* a_env);
+
 // The trip's divergence guard (TripLoop::Diverged in simulation.cc): true when any
 // position or velocity is not finite, any |acceleration| exceeds a_lim or any
 // |coupler force| exceeds f_lim (NaN fails every comparison).

@@ -200,6 +200,17 @@ double UpdateAvx2(std::size_t n, double h, double gh, double tol_v, double rel, 
   return step_loops::Update(n, h, gh, tol_v, rel, k1x, k1v, k2x, k2v, ex, ev, ratio, x_start, x, v);
 }
 
+void TurnsAvx2(std::size_t nc, const double* v_prev, const double* rate, double* flags) {
+  step_loops::Turns(nc, v_prev, rate, flags);
+}
+void EnvelopesAvx2(std::size_t nc, const double* force, const double* defl, double* f_hi, double* f_lo, double* d_hi,
+                   double* d_lo, double* f_prev, double* hi, double* lo) {
+  step_loops::Envelopes(nc, force, defl, f_hi, f_lo, d_hi, d_lo, f_prev, hi, lo);
+}
+void AccelerationEnvelopesAvx2(std::size_t n, const double* accel, double* a_env) {
+  step_loops::AccelerationEnvelopes(n, accel, a_env);
+}
+
 bool AnyOutOfBoundsAvx2(const double* x, const double* v, const double* accel, std::size_t n, double a_lim,
                         const double* force, std::size_t nc, double f_lim) {
   // counts rather than a flag, so that the compiler vectorises the loops

@@ -8,6 +8,7 @@
 
 #include "engine/connection_kernel.h"
 #include "engine/forces.h"
+#include "engine/step_loops.h"
 #include "engine/units.h"
 
 namespace haulsim {
@@ -584,9 +585,20 @@ void TripLoop::Record(std::size_t i, double F, double d, double pos, double t) {
 void TripLoop::SearchPeaks() {
   Envelopes& env = r_.envelopes;
   TripSummary& sum = r_.summary;
+  // the element-wise loops (step_loops.h) four at a time where the processor has AVX2
+  const bool avx2 = ConnectionKernelVectorised();
+  double* turned = ws_.error_flags.data();  // free between steps
+  if (have_prev_) {
+#if defined(HAULSIM_AVX2_KERNEL)
+    if (avx2)
+      kernel::TurnsAvx2(nc_, prev_.v.data(), ws_.delta_rate_mps.data(), turned);
+    else
+#endif
+      step_loops::Turns(nc_, prev_.v.data(), ws_.delta_rate_mps.data(), turned);
+  }
   for (std::size_t i = 0; i < nc_ && have_prev_; ++i) {
+    if (turned[i] == 0.0) continue;
     const double r0 = prev_.v[i] - prev_.v[i + 1], r1 = ws_.delta_rate_mps[i];
-    if (!(r0 * r1 < 0.0)) continue;
     // only where the step could hold a new extreme of this connection
     const double F0 = prev_force_[i], F1 = ws_.coupler_N[i];
     const double dF = std::abs(F1 - F0) + 0.1 * std::max(std::abs(F0), std::abs(F1)) + 1.0;
@@ -606,25 +618,17 @@ void TripLoop::SearchPeaks() {
   }
   // the step point: envelopes, then the trip's draft and buff maxima from the
   // largest and smallest force of this step (the same as Record per connection)
-  const double* __restrict force = ws_.coupler_N.data();
-  const double* __restrict defl = ws_.delta_m.data();
-  double* __restrict f_hi = env.max_force_N.data();
-  double* __restrict f_lo = env.min_force_N.data();
-  double* __restrict d_hi = env.max_deflection_m.data();
-  double* __restrict d_lo = env.min_deflection_m.data();
-  double* __restrict f_prev = prev_force_.data();
-  for (std::size_t i = 0; i < nc_; ++i) {  // element-wise: vectorised
-    f_hi[i] = std::max(f_hi[i], force[i]);
-    f_lo[i] = std::min(f_lo[i], force[i]);
-    d_hi[i] = std::max(d_hi[i], defl[i]);
-    d_lo[i] = std::min(d_lo[i], defl[i]);
-    f_prev[i] = force[i];
-  }
+  const double* force = ws_.coupler_N.data();
+  const double* defl = ws_.delta_m.data();
   double hi = -INFINITY, lo = INFINITY;
-  for (std::size_t i = 0; i < nc_; ++i) {
-    hi = std::max(hi, force[i]);
-    lo = std::min(lo, force[i]);
-  }
+#if defined(HAULSIM_AVX2_KERNEL)
+  if (avx2)
+    kernel::EnvelopesAvx2(nc_, force, defl, env.max_force_N.data(), env.min_force_N.data(),
+                          env.max_deflection_m.data(), env.min_deflection_m.data(), prev_force_.data(), &hi, &lo);
+  else
+#endif
+    step_loops::Envelopes(nc_, force, defl, env.max_force_N.data(), env.min_force_N.data(),
+                          env.max_deflection_m.data(), env.min_deflection_m.data(), prev_force_.data(), &hi, &lo);
   // the first connection holding a new trip maximum (as Record in order would find)
   for (const double extreme : {hi, lo}) {
     if (!(extreme > sum.max_draft_force_N || -extreme > sum.max_buff_force_N)) continue;
@@ -633,10 +637,14 @@ void TripLoop::SearchPeaks() {
   }
   // the vehicles: acceleration envelopes, then the trip's extremes. ws_ holds the
   // forces at s_, so each vehicle's route segment is the hint of that evaluation.
-  const double* __restrict accel = ws_.accel_mps2.data();
-  const double* __restrict v = s_.v.data();
-  double* __restrict a_env = env.max_abs_acceleration_mps2.data();
-  for (std::size_t i = 0; i < n_; ++i) a_env[i] = std::max(a_env[i], std::abs(accel[i]));
+  const double* accel = ws_.accel_mps2.data();
+  const double* v = s_.v.data();
+#if defined(HAULSIM_AVX2_KERNEL)
+  if (avx2)
+    kernel::AccelerationEnvelopesAvx2(n_, accel, env.max_abs_acceleration_mps2.data());
+  else
+#endif
+    step_loops::AccelerationEnvelopes(n_, accel, env.max_abs_acceleration_mps2.data());
   double a_max = sum.max_abs_acceleration_mps2, v_max = sum.max_speed_mps, over = sum.max_overspeed_mps;
   int a_vehicle = sum.max_acceleration_vehicle;
   for (std::size_t i = 0; i < n_; ++i) {

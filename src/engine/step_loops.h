@@ -1,5 +1,6 @@
-// The element-wise loops of the rosenbrock2 step (StepRos2 in integrator.cc), written
-// once and compiled twice: in integrator.cc for the x86-64 baseline, and in
+// The element-wise loops of the rosenbrock2 step (StepRos2 in integrator.cc) and of the
+// trip's peak search (TripLoop::SearchPeaks in simulation.cc), written once and
+// compiled twice: in those files for the x86-64 baseline, and in
 // connection_kernel_avx2.cc for AVX2 (chosen at run time, connection_kernel.h). They
 // have internal linkage in each file, so neither copy can stand in for the other, and
 // this header includes nothing with inline functions. Plain IEEE arithmetic on
@@ -68,6 +69,44 @@ inline double Update(std::size_t n, double h, double gh, double tol_v, double re
   double err_v = 0.0;
   for (std::size_t i = 0; i < n; ++i) err_v = err_v < ratio[i] ? ratio[i] : err_v;  // std::max(err_v, ratio[i])
   return err_v;
+}
+
+// The peak search: flags[i] = 1 where connection i turned round within the step (its
+// rate at the start, v_prev[i] - v_prev[i + 1], and at the end, rate[i], of opposite
+// signs), else 0.
+inline void Turns(std::size_t nc, const double* __restrict v_prev, const double* __restrict rate,
+                  double* __restrict flags) {
+  for (std::size_t i = 0; i < nc; ++i) flags[i] = (v_prev[i] - v_prev[i + 1]) * rate[i] < 0.0 ? 1.0 : 0.0;
+}
+
+// The peak search at the step point: each connection's force and deflection
+// envelopes (std::max and std::min lane by lane), the force kept for the next step,
+// and the step's largest and smallest force (*hi, *lo).
+inline void Envelopes(std::size_t nc, const double* __restrict force, const double* __restrict defl,
+                      double* __restrict f_hi, double* __restrict f_lo, double* __restrict d_hi,
+                      double* __restrict d_lo, double* __restrict f_prev, double* hi, double* lo) {
+  for (std::size_t i = 0; i < nc; ++i) {
+    f_hi[i] = f_hi[i] < force[i] ? force[i] : f_hi[i];
+    f_lo[i] = force[i] < f_lo[i] ? force[i] : f_lo[i];
+    d_hi[i] = d_hi[i] < defl[i] ? defl[i] : d_hi[i];
+    d_lo[i] = defl[i] < d_lo[i] ? defl[i] : d_lo[i];
+    f_prev[i] = force[i];
+  }
+  double h = -__builtin_inf(), l = __builtin_inf();
+  for (std::size_t i = 0; i < nc; ++i) {
+    h = h < force[i] ? force[i] : h;
+    l = force[i] < l ? force[i] : l;
+  }
+  *hi = h;
+  *lo = l;
+}
+
+// Each vehicle's acceleration envelope: a_env = max(a_env, |accel|).
+inline void AccelerationEnvelopes(std::size_t n, const double* __restrict accel, double* __restrict a_env) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const double a = __builtin_fabs(accel[i]);
+    a_env[i] = a_env[i] < a ? a : a_env[i];
+  }
 }
 
 }  // namespace
