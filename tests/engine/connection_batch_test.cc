@@ -116,7 +116,7 @@ TEST(ConnectionBatch, EveryKernelGivesEquationOneToTheBit) {
 // A whole trip through both kernels (connection forces, the resistance pass, the
 // step's error estimate and the divergence guard): a start from rest on a curve
 // (vehicles held, then breaking away), a slack run-out under full traction, then a
-// run-in under the dynamic brake, with two look-up-table connections and one spring
+// run-in under the dynamic brake, with one look-up-table connection and one spring
 // exponent of 1.5 in the train. Every output, to the bit.
 TEST(ConnectionBatch, TripIsTheSameThroughEitherKernel) {
   const VehicleType loco = testing::SlackTestLocomotive();
