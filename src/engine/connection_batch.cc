@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "engine/connection_kernel.h"
+#include "engine/step_loops.h"
 
 namespace haulsim {
 
@@ -85,6 +86,19 @@ bool ConnectionKernelVectorised() {
 }
 
 void UseScalarConnectionKernels(bool scalar_only) { g_scalar_only.store(scalar_only, std::memory_order_relaxed); }
+
+namespace kernel {
+const LoopTable kBaselineLoops = {&step_loops::Stage1, &step_loops::Stage2Rx,  &step_loops::ChainRhs,
+                                  &step_loops::Update, &step_loops::Turns,     &step_loops::Envelopes,
+                                  &step_loops::AccelerationEnvelopes};
+}  // namespace kernel
+
+const kernel::LoopTable& Loops() {
+#if defined(HAULSIM_AVX2_KERNEL)
+  if (ConnectionKernelVectorised()) return kernel::kAvx2Loops;
+#endif
+  return kernel::kBaselineLoops;
+}
 
 void EvaluateConnectionBatch(const ConnectionBatch& b, const ConnectionConstants* c, const DraftGearParams* p,
                              const double* delta, const double* delta_dot, double* ex, double* F, double* dF_ddelta,

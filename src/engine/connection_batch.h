@@ -65,7 +65,11 @@ void UseScalarConnectionKernels(bool scalar_only);
 
 namespace kernel {
 struct BatchPointers;
+struct LoopTable;
 }
+// The element-wise loops of the step and the peak search (step_loops.h) for this
+// processor: the AVX2 build where ConnectionKernelVectorised(), else the baseline.
+const kernel::LoopTable& Loops();
 // The batch's arrays as the vectorised kernels take them (connection_kernel.h).
 kernel::BatchPointers KernelPointers(const ConnectionBatch& b);
 

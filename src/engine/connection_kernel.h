@@ -52,21 +52,26 @@ std::size_t VehiclesAvx2(const VehiclePointers& k, std::size_t n, const double* 
                          const double* curving, const unsigned char* stuck, double* hold, double* force,
                          double* accel, double* propulsion_W, double* curving_W);
 
-// The element-wise loops of the rosenbrock2 step (step_loops.h), compiled for AVX2.
-void Stage1Avx2(std::size_t n, double gh, double h, const double* x, const double* v, const double* k1v, double* k1x,
-                double* x1, double* v1);
-void Stage2RxAvx2(std::size_t n, const double* v1, const double* k1x, double* k2x);
-void ChainRhsAvx2(std::size_t n, double gh, const double* F, const double* M, const double* K, const double* rx,
-                  const double* k1v, double* f, double* r);
-double UpdateAvx2(std::size_t n, double h, double gh, double tol_v, double rel, const double* k1x, const double* k1v,
-                  double* k2x, const double* k2v, double* ex, double* ev, double* ratio, double* x_start, double* x,
-                  double* v);
-
-// The peak search's loops (step_loops.h), compiled for AVX2.
-void TurnsAvx2(std::size_t nc, const double* v_prev, const double* rate, double* flags);
-void EnvelopesAvx2(std::size_t nc, const double* force, const double* defl, double* f_hi, double* f_lo, double* d_hi,
-                   double* d_lo, double* f_prev, double* hi, double* lo);
-void AccelerationEnvelopesAvx2(std::size_t n, const double* accel, double* a_env);
+// The element-wise loops of step_loops.h (the rosenbrock2 step and the peak search),
+// one table per instruction set: kBaselineLoops (connection_batch.cc) and
+// kAvx2Loops (connection_kernel_avx2.cc, x86-64 builds only). Loops() in
+// connection_batch.h picks one.
+struct LoopTable {
+  void (*stage1)(std::size_t n, double gh, double h, const double* x, const double* v, const double* k1v,
+                 double* k1x, double* x1, double* v1);
+  void (*stage2_rx)(std::size_t n, const double* v1, const double* k1x, double* k2x);
+  void (*chain_rhs)(std::size_t n, double gh, const double* F, const double* M, const double* K, const double* rx,
+                    const double* k1v, double* f, double* r);
+  double (*update)(std::size_t n, double h, double gh, double tol_v, double rel, const double* k1x,
+                   const double* k1v, double* k2x, const double* k2v, double* ex, double* ev, double* ratio,
+                   double* x_start, double* x, double* v);
+  void (*turns)(std::size_t nc, const double* v_prev, const double* rate, double* flags);
+  void (*envelopes)(std::size_t nc, const double* force, const double* defl, double* f_hi, double* f_lo,
+                    double* d_hi, double* d_lo, double* f_prev, double* hi, double* lo);
+  void (*acceleration_envelopes)(std::size_t n, const double* accel, double* a_env);
+};
+extern const LoopTable kBaselineLoops;
+extern const LoopTable kAvx2Loops;
 
 // The trip's divergence guard (TripLoop::Diverged in simulation.cc): true when any
 // position or velocity is not finite, any |acceleration| exceeds a_lim or any

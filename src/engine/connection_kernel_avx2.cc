@@ -183,33 +183,9 @@ std::size_t VehiclesAvx2(const VehiclePointers& k, std::size_t n, const double* 
   return end;
 }
 
-void Stage1Avx2(std::size_t n, double gh, double h, const double* x, const double* v, const double* k1v, double* k1x,
-                double* x1, double* v1) {
-  step_loops::Stage1(n, gh, h, x, v, k1v, k1x, x1, v1);
-}
-void Stage2RxAvx2(std::size_t n, const double* v1, const double* k1x, double* k2x) {
-  step_loops::Stage2Rx(n, v1, k1x, k2x);
-}
-void ChainRhsAvx2(std::size_t n, double gh, const double* F, const double* M, const double* K, const double* rx,
-                  const double* k1v, double* f, double* r) {
-  step_loops::ChainRhs(n, gh, F, M, K, rx, k1v, f, r);
-}
-double UpdateAvx2(std::size_t n, double h, double gh, double tol_v, double rel, const double* k1x, const double* k1v,
-                  double* k2x, const double* k2v, double* ex, double* ev, double* ratio, double* x_start, double* x,
-                  double* v) {
-  return step_loops::Update(n, h, gh, tol_v, rel, k1x, k1v, k2x, k2v, ex, ev, ratio, x_start, x, v);
-}
-
-void TurnsAvx2(std::size_t nc, const double* v_prev, const double* rate, double* flags) {
-  step_loops::Turns(nc, v_prev, rate, flags);
-}
-void EnvelopesAvx2(std::size_t nc, const double* force, const double* defl, double* f_hi, double* f_lo, double* d_hi,
-                   double* d_lo, double* f_prev, double* hi, double* lo) {
-  step_loops::Envelopes(nc, force, defl, f_hi, f_lo, d_hi, d_lo, f_prev, hi, lo);
-}
-void AccelerationEnvelopesAvx2(std::size_t n, const double* accel, double* a_env) {
-  step_loops::AccelerationEnvelopes(n, accel, a_env);
-}
+const LoopTable kAvx2Loops = {&step_loops::Stage1, &step_loops::Stage2Rx,  &step_loops::ChainRhs,
+                              &step_loops::Update, &step_loops::Turns,     &step_loops::Envelopes,
+                              &step_loops::AccelerationEnvelopes};
 
 bool AnyOutOfBoundsAvx2(const double* x, const double* v, const double* accel, std::size_t n, double a_lim,
                         const double* force, std::size_t nc, double f_lim) {

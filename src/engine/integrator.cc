@@ -16,7 +16,6 @@
 
 #include "engine/connection_kernel.h"
 #include "engine/simulation.h"
-#include "engine/step_loops.h"
 
 namespace haulsim {
 namespace {
@@ -119,14 +118,10 @@ void SolveChain(const TrainModel& m, Workspace& ws, double* kv) {
 }
 
 // rhs_i = F_i - 2 M_i k1v_i (stage 2) + g h (K rx)_i (step_loops.h)
-void ChainRhs(const TrainModel& m, Workspace& ws, const double* rx, const double* k1v, double gh, bool avx2) {
-  const std::size_t n = m.n_vehicles();
-  const double *F = ws.force_N.data(), *M = m.inertia_kg.data(), *K = ws.K_N_per_m.data();
-#if defined(HAULSIM_AVX2_KERNEL)
-  if (avx2) return kernel::ChainRhsAvx2(n, gh, F, M, K, rx, k1v, ws.chain_terms.data(), ws.tri_r.data());
-#endif
-  (void)avx2;
-  step_loops::ChainRhs(n, gh, F, M, K, rx, k1v, ws.chain_terms.data(), ws.tri_r.data());
+void ChainRhs(const TrainModel& m, Workspace& ws, const kernel::LoopTable& loops, const double* rx,
+              const double* k1v, double gh) {
+  loops.chain_rhs(m.n_vehicles(), gh, ws.force_N.data(), m.inertia_kg.data(), ws.K_N_per_m.data(), rx, k1v,
+                  ws.chain_terms.data(), ws.tri_r.data());
 }
 
 double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
@@ -138,8 +133,9 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   std::copy(ws.force_N.begin(), ws.force_N.end(), ws.force_start_N.begin());
   // the element-wise loops (step_loops.h) four at a time where the processor has AVX2
   const bool avx2 = ConnectionKernelVectorised();
+  const kernel::LoopTable& loops = Loops();
   FactorChain(m, s, ws, gh);
-  ChainRhs(m, ws, s.v.data(), nullptr, gh, avx2);
+  ChainRhs(m, ws, loops, s.v.data(), nullptr, gh);
   SolveChain(m, ws, ws.k1v.data());
   double* k1x = ws.k1x.data();
   double* k1v = ws.k1v.data();
@@ -147,22 +143,12 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   double* k2v = ws.k2v.data();
   double* x1 = ws.x1.data();
   double* v1 = ws.v1.data();
-#if defined(HAULSIM_AVX2_KERNEL)
-  if (avx2)
-    kernel::Stage1Avx2(n, gh, h, s.x.data(), s.v.data(), k1v, k1x, x1, v1);
-  else
-#endif
-    step_loops::Stage1(n, gh, h, s.x.data(), s.v.data(), k1v, k1x, x1, v1);
+  loops.stage1(n, gh, h, s.x.data(), s.v.data(), k1v, k1x, x1, v1);
   // stage 2: W k2 = f(y_n + h k1) - 2 k1 (J kept from stage 1)
   EvaluateForces(m, s, x1, v1, s.t_s + h, ws, false);
   const PowerTerms p2 = ws.power;
-#if defined(HAULSIM_AVX2_KERNEL)
-  if (avx2)
-    kernel::Stage2RxAvx2(n, v1, k1x, k2x);
-  else
-#endif
-    step_loops::Stage2Rx(n, v1, k1x, k2x);  // rx of stage 2
-  ChainRhs(m, ws, k2x, k1v, gh, avx2);
+  loops.stage2_rx(n, v1, k1x, k2x);  // rx of stage 2
+  ChainRhs(m, ws, loops, k2x, k1v, gh);
   SolveChain(m, ws, k2v);
   // Local error estimate against the embedded first-order solution y_n + h k1:
   // e = h (k1 + k2) / 2. It is held within tolerance on every velocity, on every
@@ -181,15 +167,9 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   double* ev = ws.k3v.data();
   double* x_start = x1;
   double* ratio = v1;  // and v1 each velocity's error over its tolerance
-  double err_v = 0.0, err_f = 0.0, err_r = 0.0;
-#if defined(HAULSIM_AVX2_KERNEL)
-  if (avx2)
-    err_v = kernel::UpdateAvx2(n, h, gh, tol_v, o.relative_tolerance, k1x, k1v, k2x, k2v, ex, ev, ratio, x_start,
-                               s.x.data(), s.v.data());
-  else
-#endif
-    err_v = step_loops::Update(n, h, gh, tol_v, o.relative_tolerance, k1x, k1v, k2x, k2v, ex, ev, ratio, x_start,
-                               s.x.data(), s.v.data());
+  const double err_v = loops.update(n, h, gh, tol_v, o.relative_tolerance, k1x, k1v, k2x, k2v, ex, ev, ratio,
+                                    x_start, s.x.data(), s.v.data());
+  double err_f = 0.0, err_r = 0.0;
   // the connections
   const double* x = s.x.data();
   auto connection = [&](std::size_t j) {

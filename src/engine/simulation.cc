@@ -8,7 +8,6 @@
 
 #include "engine/connection_kernel.h"
 #include "engine/forces.h"
-#include "engine/step_loops.h"
 #include "engine/units.h"
 
 namespace haulsim {
@@ -586,16 +585,9 @@ void TripLoop::SearchPeaks() {
   Envelopes& env = r_.envelopes;
   TripSummary& sum = r_.summary;
   // the element-wise loops (step_loops.h) four at a time where the processor has AVX2
-  const bool avx2 = ConnectionKernelVectorised();
+  const kernel::LoopTable& loops = Loops();
   double* turned = ws_.error_flags.data();  // free between steps
-  if (have_prev_) {
-#if defined(HAULSIM_AVX2_KERNEL)
-    if (avx2)
-      kernel::TurnsAvx2(nc_, prev_.v.data(), ws_.delta_rate_mps.data(), turned);
-    else
-#endif
-      step_loops::Turns(nc_, prev_.v.data(), ws_.delta_rate_mps.data(), turned);
-  }
+  if (have_prev_) loops.turns(nc_, prev_.v.data(), ws_.delta_rate_mps.data(), turned);
   for (std::size_t i = 0; i < nc_ && have_prev_; ++i) {
     if (turned[i] == 0.0) continue;
     const double r0 = prev_.v[i] - prev_.v[i + 1], r1 = ws_.delta_rate_mps[i];
@@ -621,14 +613,8 @@ void TripLoop::SearchPeaks() {
   const double* force = ws_.coupler_N.data();
   const double* defl = ws_.delta_m.data();
   double hi = -INFINITY, lo = INFINITY;
-#if defined(HAULSIM_AVX2_KERNEL)
-  if (avx2)
-    kernel::EnvelopesAvx2(nc_, force, defl, env.max_force_N.data(), env.min_force_N.data(),
-                          env.max_deflection_m.data(), env.min_deflection_m.data(), prev_force_.data(), &hi, &lo);
-  else
-#endif
-    step_loops::Envelopes(nc_, force, defl, env.max_force_N.data(), env.min_force_N.data(),
-                          env.max_deflection_m.data(), env.min_deflection_m.data(), prev_force_.data(), &hi, &lo);
+  loops.envelopes(nc_, force, defl, env.max_force_N.data(), env.min_force_N.data(), env.max_deflection_m.data(),
+                  env.min_deflection_m.data(), prev_force_.data(), &hi, &lo);
   // the first connection holding a new trip maximum (as Record in order would find)
   for (const double extreme : {hi, lo}) {
     if (!(extreme > sum.max_draft_force_N || -extreme > sum.max_buff_force_N)) continue;
@@ -639,12 +625,7 @@ void TripLoop::SearchPeaks() {
   // forces at s_, so each vehicle's route segment is the hint of that evaluation.
   const double* accel = ws_.accel_mps2.data();
   const double* v = s_.v.data();
-#if defined(HAULSIM_AVX2_KERNEL)
-  if (avx2)
-    kernel::AccelerationEnvelopesAvx2(n_, accel, env.max_abs_acceleration_mps2.data());
-  else
-#endif
-    step_loops::AccelerationEnvelopes(n_, accel, env.max_abs_acceleration_mps2.data());
+  loops.acceleration_envelopes(n_, accel, env.max_abs_acceleration_mps2.data());
   double a_max = sum.max_abs_acceleration_mps2, v_max = sum.max_speed_mps, over = sum.max_overspeed_mps;
   int a_vehicle = sum.max_acceleration_vehicle;
   for (std::size_t i = 0; i < n_; ++i) {

@@ -1,7 +1,8 @@
 // The element-wise loops of the rosenbrock2 step (StepRos2 in integrator.cc) and of the
 // trip's peak search (TripLoop::SearchPeaks in simulation.cc), written once and
-// compiled twice: in those files for the x86-64 baseline, and in
-// connection_kernel_avx2.cc for AVX2 (chosen at run time, connection_kernel.h). They
+// compiled twice: in connection_batch.cc for the x86-64 baseline, and in
+// connection_kernel_avx2.cc for AVX2. Each file makes a table of them
+// (kernel::LoopTable, connection_kernel.h), and Loops() picks one at run time. They
 // have internal linkage in each file, so neither copy can stand in for the other, and
 // this header includes nothing with inline functions. Plain IEEE arithmetic on
 // restrict-qualified arrays, which the compiler vectorises: the same numbers either
