@@ -415,12 +415,14 @@ expect sweep_file_size_limit 4 bash -c "ulimit -f 4; exec \"$HAULSIM\" sweep stu
 # --- signals during `run` ---------------------------------------------------------------
 
 # SIGTERM or SIGINT while the trip runs: exit 128 + signal, a message, no partial file,
-# and the existing trip file unchanged
+# and the existing trip file unchanged. The trip is the first 3000 s of the case-study
+# route, seconds of work (the DP stop of $BASE ends after 55 s simulated, which a fast
+# build finishes within the half second the test waits before the signal).
 for sig in TERM INT; do
   new_case
   printf 'existing trip file\n' > out.h5
   cp out.h5 before.h5
-  "$HAULSIM" run "$BASE" --set solver.max_time_s=3000 -o out.h5 > stdout.txt 2> stderr.txt &
+  "$HAULSIM" run "$SRC/studies/tdeas_case/trip.toml" --set solver.max_time_s=3000 -o out.h5 > stdout.txt 2> stderr.txt &
   pid=$!
   end=$((SECONDS + 60))
   while [ ! -e out.h5.partial ] && [ "$SECONDS" -lt "$end" ]; do sleep 0.05; done
