@@ -25,3 +25,30 @@ endif()
 if(HAULSIM_NATIVE)
   target_compile_options(haulsim_engine PRIVATE -march=native -ffp-contract=off)
 endif()
+# glibc's exp costs a third more through the wrapper that sets errno than the function
+# the wrapper calls, which glibc also exports (as __exp_finite). The Stribeck term of
+# the connection evaluation calls that function where it links, runs and gives exp's
+# results to the bit on this machine; anywhere else it calls std::exp.
+include(CheckCXXSourceRuns)
+set(CMAKE_REQUIRED_QUIET ON)
+check_cxx_source_runs([=[
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+extern "C" double haulsim_glibc_exp_core(double);
+__asm__(".symver haulsim_glibc_exp_core,__exp_finite@GLIBC_2.15");
+int main() {
+  std::uint64_t s = 88172645463325252ull;
+  for (int k = 0; k < 1000000; ++k) {
+    s ^= s << 13; s ^= s >> 7; s ^= s << 17;
+    const double x = -static_cast<double>(s >> 11) * 0x1.0p-53 * (k % 2 ? 20.0 : 800.0);
+    const double a = std::exp(x), b = haulsim_glibc_exp_core(x);
+    if (std::memcmp(&a, &b, sizeof a) != 0) return 1;
+  }
+  return 0;
+}
+]=] HAULSIM_GLIBC_EXP_CORE)
+unset(CMAKE_REQUIRED_QUIET)
+if(HAULSIM_GLIBC_EXP_CORE)
+  set_property(SOURCE connection_batch.cc APPEND PROPERTY COMPILE_DEFINITIONS HAULSIM_GLIBC_EXP_CORE)
+endif()

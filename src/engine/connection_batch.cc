@@ -1,14 +1,32 @@
 #include "engine/connection_batch.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 
 #include "engine/connection_kernel.h"
 #include "engine/step_loops.h"
 
+#if defined(HAULSIM_GLIBC_EXP_CORE)
+// glibc's exp without the wrapper that sets errno: the function the wrapper calls,
+// under the name glibc exports it by (src/engine/CMakeLists.txt checks, at configure
+// time, that it links and gives exp's results to the bit).
+extern "C" double haulsim_glibc_exp_core(double);
+__asm__(".symver haulsim_glibc_exp_core,__exp_finite@GLIBC_2.15");
+#endif
+
 namespace haulsim {
 
 namespace {
+
+// exp(x) to the bit, for the Stribeck term; x is finite and <= 0 here
+inline double StribeckExp(double x) {
+#if defined(HAULSIM_GLIBC_EXP_CORE)
+  return haulsim_glibc_exp_core(x);
+#else
+  return std::exp(x);
+#endif
+}
 
 void Append(ConnectionBatch::Side& b, const SideConstants& k) {
   b.slack_m.push_back(k.slack_m);
@@ -110,20 +128,30 @@ void EvaluateConnectionBatch(const ConnectionBatch& b, const ConnectionConstants
     return;
   }
   // exp(-|v| / v_s) of Friction(), on the side each connection loads, where it is
-  // out of its slack (the pass masks the others)
+  // out of its slack (the pass masks the others): the exponents four at a time, then
+  // exp on the connections out of their slack only, a chunk at a time
+  std::size_t done = 0;
+#if defined(HAULSIM_AVX2_KERNEL)
+  const kernel::BatchPointers bp = KernelPointers(b);
   const double* vs_draft = b.draft.stribeck_velocity_mps.data();
   const double* vs_buff = b.buff.stribeck_velocity_mps.data();
   const double* slack_draft = b.draft.slack_m.data();
   const double* slack_buff = b.buff.slack_m.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    const bool dr = delta[i] >= 0.0;
-    ex[i] = std::abs(delta[i]) <= (dr ? slack_draft[i] : slack_buff[i])
-                ? 0.0
-                : std::exp(-std::abs(delta_dot[i]) / (dr ? vs_draft[i] : vs_buff[i]));
+  constexpr std::size_t kChunk = 256;
+  unsigned engaged[kChunk];
+  for (std::size_t begin = 0; begin < n; begin += kChunk) {
+    const std::size_t end = std::min(n, begin + kChunk);
+    std::size_t m = 0, i = end - (end - begin) % 4;
+    kernel::StribeckArgumentsAvx2(bp, begin, i, delta, delta_dot, ex, engaged, &m);
+    for (; i < end; ++i) {
+      const bool dr = delta[i] >= 0.0;
+      const bool out = !(std::abs(delta[i]) <= (dr ? slack_draft[i] : slack_buff[i]));
+      ex[i] = out ? -std::abs(delta_dot[i]) / (dr ? vs_draft[i] : vs_buff[i]) : 0.0;
+      if (out) engaged[m++] = static_cast<unsigned>(i);
+    }
+    for (std::size_t k = 0; k < m; ++k) ex[engaged[k]] = StribeckExp(ex[engaged[k]]);
   }
-  std::size_t done = 0;
-#if defined(HAULSIM_AVX2_KERNEL)
-  done = kernel::PassAvx2(KernelPointers(b), n, delta, delta_dot, ex, F, dF_ddelta, dF_dvelocity);
+  done = kernel::PassAvx2(bp, n, delta, delta_dot, ex, F, dF_ddelta, dF_dvelocity);
 #endif
   auto one_by_one = [&](std::size_t i) {
     const ConnectionForce f = EvaluateConnection(c[i], p[i], delta[i], delta_dot[i]);

@@ -26,6 +26,14 @@ struct BatchPointers {
 std::size_t PassAvx2(const BatchPointers& b, std::size_t n, const double* delta, const double* rate,
                      const double* ex, double* F, double* dF_ddelta, double* dF_dvelocity);
 
+// The exponents of the Stribeck term, -|v| / v_s on the side each connection loads,
+// of connections [begin, end) (end - begin a multiple of 4): written to ex where the
+// connection is out of its slack, with its index appended to engaged[*n_engaged..];
+// 0 is written to ex elsewhere. The same operations as the scalar loop of
+// EvaluateConnectionBatch (connection_batch.cc).
+void StribeckArgumentsAvx2(const BatchPointers& b, std::size_t begin, std::size_t end, const double* delta,
+                           const double* rate, double* ex, unsigned* engaged, std::size_t* n_engaged);
+
 // The connection part of rosenbrock2's local error estimate (StepRos2 in
 // integrator.cc) over connections [0, nc - nc % 4): the largest force error over
 // tolerance and rate error over tolerance, folded into *err_f and *err_r. Lanes that

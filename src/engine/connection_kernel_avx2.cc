@@ -98,6 +98,27 @@ std::size_t PassAvx2(const BatchPointers& b, std::size_t n, const double* delta,
                    : Pass<false>(b, n, delta, rate, ex, F, nullptr, nullptr);
 }
 
+void StribeckArgumentsAvx2(const BatchPointers& b, std::size_t begin, std::size_t end, const double* delta,
+                           const double* rate, double* ex, unsigned* engaged, std::size_t* n_engaged) {
+  const SidePointers& D = b.draft;
+  const SidePointers& B = b.buff;
+  const Vd zero = Splat(0.0);
+  std::size_t m = *n_engaged;
+  for (std::size_t i = begin; i < end; i += kLanes) {
+    const Vd dl = Load(delta + i);
+    const Vm dr = dl >= zero;
+    const Vm out = (Abs(dl) <= (dr ? Load(D.slack + i) : Load(B.slack + i))) == 0;
+    const Vd vs = dr ? Load(D.stribeck_velocity + i) : Load(B.stribeck_velocity + i);
+    Store(ex + i, out ? -Abs(Load(rate + i)) / vs : zero);
+    // the indices of the lanes out of their slack, appended without branches
+    for (std::size_t k = 0; k < kLanes; ++k) {
+      engaged[m] = static_cast<unsigned>(i + k);
+      m += out[k] != 0;
+    }
+  }
+  *n_engaged = m;
+}
+
 namespace {
 
 // GearRegion (draft_gear.h) of a wedge-spring connection, as a double: 0 inside the
