@@ -60,6 +60,25 @@ std::size_t VehiclesAvx2(const VehiclePointers& k, std::size_t n, const double* 
                          const double* curving, const unsigned char* stuck, double* hold, double* force,
                          double* accel, double* propulsion_W, double* curving_W);
 
+// The route's tables as the track pass reads them (Route::TrackTable): the segment
+// start positions every `point_stride` doubles, the grades and curving ratios every
+// `track_stride` doubles; n_points rows.
+struct TrackPointers {
+  const double *position, *grade, *curving_ratio;
+  std::size_t point_stride, track_stride, n_points;
+};
+
+// The first pass of EvaluateForces (simulation.cc) on interior vehicles
+// [begin, end) (0 < begin, end < n, end - begin a multiple of 4), four at a time, as
+// long as every vehicle of a group is still in the route segment its hint names:
+// curving[i], drive[i] = coupler[i - 1] - coupler[i] + minus_weight[i] grade, and
+// brake_pressure[i] = 0. Returns the start of the first group with a vehicle outside
+// its hinted segment (which the caller does one by one, moving the hint), or end. The
+// same operations as that pass.
+std::size_t TrackAvx2(const TrackPointers& r, std::size_t begin, std::size_t end, const double* x,
+                      const std::size_t* hint, const double* coupler, const double* minus_weight, double* curving,
+                      double* drive, double* brake_pressure);
+
 // The element-wise loops of step_loops.h (the rosenbrock2 step and the peak search),
 // one table per instruction set: kBaselineLoops (connection_batch.cc) and
 // kAvx2Loops (connection_kernel_avx2.cc, x86-64 builds only). Loops() in

@@ -204,6 +204,34 @@ std::size_t VehiclesAvx2(const VehiclePointers& k, std::size_t n, const double* 
   return end;
 }
 
+std::size_t TrackAvx2(const TrackPointers& r, std::size_t begin, std::size_t end, const double* x,
+                      const std::size_t* hint, const double* coupler, const double* minus_weight, double* curving,
+                      double* drive, double* brake_pressure) {
+  const std::size_t ps = r.point_stride, ts = r.track_stride, last = r.n_points - 1;
+  for (std::size_t i = begin; i < end; i += kLanes) {
+    std::size_t h[kLanes], h1[kLanes];
+    for (std::size_t k = 0; k < kLanes; ++k) {
+      h[k] = hint[i + k];
+      h1[k] = h[k] < last ? h[k] + 1 : h[k];  // in the table; the test fails there anyway
+    }
+    const Vd xi = Load(x + i);
+    const Vd lo = {r.position[h[0] * ps], r.position[h[1] * ps], r.position[h[2] * ps], r.position[h[3] * ps]};
+    const Vd hi = {r.position[h1[0] * ps], r.position[h1[1] * ps], r.position[h1[2] * ps], r.position[h1[3] * ps]};
+    const Vm below_last = {h[0] < last, h[1] < last, h[2] < last, h[3] < last};
+    // Route::TrackTable::Segment's test; a vehicle in its segment is on the route
+    const Vm in = (xi >= lo) & (xi < hi) & (below_last != 0);
+    if ((in[0] & in[1] & in[2] & in[3]) == 0) return i;
+    const Vd grade = {r.grade[h[0] * ts], r.grade[h[1] * ts], r.grade[h[2] * ts], r.grade[h[3] * ts]};
+    const Vd ratio = {r.curving_ratio[h[0] * ts], r.curving_ratio[h[1] * ts], r.curving_ratio[h[2] * ts],
+                      r.curving_ratio[h[3] * ts]};
+    Store(curving + i, ratio);
+    const Vd d = Load(coupler + i - 1) - Load(coupler + i);
+    Store(drive + i, d + Load(minus_weight + i) * grade);  // GravityForce
+    Store(brake_pressure + i, Splat(0.0));
+  }
+  return end;
+}
+
 const LoopTable kAvx2Loops = {&step_loops::Stage1, &step_loops::Stage2Rx,  &step_loops::ChainRhs,
                               &step_loops::Update, &step_loops::Turns,     &step_loops::Envelopes,
                               &step_loops::AccelerationEnvelopes};

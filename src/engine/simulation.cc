@@ -115,14 +115,36 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
   // 3. air brake (Eqs. (2)-(6), unless no command ever set a phase), resistances and
   //    the stick/slip hold.
   const Route::TrackTable route = m.route.Tables();
-  for (std::size_t i = 0; i < n; ++i) {
+  auto track_pass = [&](std::size_t i) {
     const double xi = x[i];
     const Route::Track& track = route.At(route.Segment(xi, route_hint[i]), xi);
     curving[i] = track.curving_ratio;
     double drive = (i > 0 ? coupler[i - 1] : 0.0) - (i < nc ? coupler[i] : 0.0);
     drive_N[i] = drive + GravityForce(vc[i].resistance, track.grade);
     brake_pressure[i] = 0.0;
+  };
+  std::size_t rest = 0;  // the vehicles from here on one by one
+#if defined(HAULSIM_AVX2_KERNEL)
+  if (n > 5 && route.n >= 2 && ConnectionKernelVectorised()) {
+    // the interior vehicles four at a time while they stay in their hinted segments;
+    // a group with a vehicle that left its segment one by one (that moves the hint)
+    static_assert(sizeof(RoutePoint) % sizeof(double) == 0 && sizeof(Route::Track) % sizeof(double) == 0);
+    const kernel::TrackPointers tp{&route.points[0].position_m,
+                                   &route.track[0].grade,
+                                   &route.track[0].curving_ratio,
+                                   sizeof(RoutePoint) / sizeof(double),
+                                   sizeof(Route::Track) / sizeof(double),
+                                   route.n};
+    track_pass(0);
+    rest = 1 + (n - 2) / 4 * 4;
+    for (std::size_t i = 1; i < rest;) {
+      i = kernel::TrackAvx2(tp, i, rest, x, route_hint, coupler, m.vehicle_batch.minus_weight_N.data(), curving,
+                            drive_N, brake_pressure);
+      for (const std::size_t end = std::min(i + 4, rest); i < end; ++i) track_pass(i);
+    }
   }
+#endif
+  for (std::size_t i = rest; i < n; ++i) track_pass(i);
   const bool braking = air && !s.brake.idle;
   for (std::size_t l = 0; l < m.loco_vehicle.size(); ++l) {
     const std::size_t i = static_cast<std::size_t>(m.loco_vehicle[l]);

@@ -98,6 +98,7 @@ void DeriveArrays(TrainModel& m) {
     vb.davis_c.push_back(k.resistance.davis.c_N_per_kN_per_kmh2);
     vb.hold_N.push_back(k.hold_N);
     vb.inv_inertia_per_kg.push_back(k.inv_inertia_per_kg);
+    vb.minus_weight_N.push_back(k.resistance.minus_weight_N);
   }
 }
 
@@ -170,7 +171,8 @@ void Validate(const TrainModel& m) {
   if (m.spacing_m.size() != m.connections.size())
     throw ModelError("connections", "spacing does not match the connections (DeriveArrays not run?)");
   if (m.connection_constants.size() != m.connections.size() || m.connection_batch.size() != m.connections.size() ||
-      m.vehicle_constants.size() != n || m.vehicle_batch.mass_kg.size() != n)
+      m.vehicle_constants.size() != n || m.vehicle_batch.mass_kg.size() != n ||
+      m.vehicle_batch.minus_weight_N.size() != n)
     throw ModelError("connections", "the derived constants do not match the records (DeriveArrays not run?)");
   // the library types, then every vehicle as the engine reads it
   for (const VehicleType& t : m.types)

@@ -115,6 +115,7 @@ struct VehicleConstants {
 // vehicle i), for the vectorised pass (connection_kernel.h).
 struct VehicleBatch {
   std::vector<double> mass_kg, davis_a, davis_b, davis_c, hold_N, inv_inertia_per_kg;
+  std::vector<double> minus_weight_N;  // -m g, for the track pass
 };
 
 // The model is built in two layers. The records (`types`, `gears` and the per-element

@@ -113,8 +113,8 @@ TEST(ConnectionBatch, EveryKernelGivesEquationOneToTheBit) {
   if (!ConnectionKernelVectorised()) GTEST_LOG_(INFO) << "no AVX2 here: both kernels ran one by one";
 }
 
-// A whole trip through both kernels (connection forces, the resistance pass, the
-// step's error estimate and the divergence guard): a start from rest on a curve
+// A whole trip through both kernels (connection forces, the track and resistance
+// passes, the step's error estimate and the divergence guard): a start from rest on a curve
 // (vehicles held, then breaking away), a slack run-out under full traction, then a
 // run-in under the dynamic brake, with one look-up-table connection and one spring
 // exponent of 1.5 in the train. Every output, to the bit.
@@ -157,6 +157,9 @@ TEST(ConnectionBatch, TripIsTheSameThroughEitherKernel) {
   EXPECT_EQ(Bits(a.energy.propulsion_resistance), Bits(b.energy.propulsion_resistance));
   EXPECT_EQ(Bits(a.energy.curving_resistance), Bits(b.energy.curving_resistance));
   EXPECT_GT(a.energy.curving_resistance, 0.0);
+  // the grade beyond 1,100 m (the track pass, with vehicles crossing route points)
+  EXPECT_EQ(Bits(a.energy.gravitational), Bits(b.energy.gravitational));
+  EXPECT_NE(a.energy.gravitational, 0.0);
   EXPECT_EQ(Bits(a.energy.kinetic), Bits(b.energy.kinetic));
   for (std::size_t i = 0; i < gears.size(); ++i) {
     EXPECT_EQ(Bits(a.envelopes.max_force_N[i]), Bits(b.envelopes.max_force_N[i])) << "connection " << i;
