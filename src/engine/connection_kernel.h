@@ -61,11 +61,12 @@ std::size_t VehiclesAvx2(const VehiclePointers& k, std::size_t n, const double* 
                          double* accel, double* propulsion_W, double* curving_W);
 
 // The route's tables as the track pass reads them (Route::TrackTable): the segment
-// start positions every `point_stride` doubles, the grades and curving ratios every
-// `track_stride` doubles; n_points rows.
+// start positions of RoutePoint rows (kRoutePointDoubles doubles each), the grades
+// and curving ratios of Route::Track rows (kTrackDoubles each); n_points rows.
+constexpr std::size_t kRoutePointDoubles = 4, kTrackDoubles = 3;
 struct TrackPointers {
   const double *position, *grade, *curving_ratio;
-  std::size_t point_stride, track_stride, n_points;
+  std::size_t n_points;
 };
 
 // The first pass of EvaluateForces (simulation.cc) on interior vehicles

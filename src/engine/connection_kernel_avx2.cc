@@ -23,7 +23,9 @@ inline Vd Load(const double* p) {
 }
 inline void Store(double* p, Vd v) { __builtin_memcpy(p, &v, sizeof v); }
 inline Vd Abs(Vd x) { return (Vd)((Vm)x & INT64_MAX); }
-inline Vd Splat(double x) { return Vd{} + x; }
+inline Vd Splat(double x) { return Vd{x, x, x, x}; }  // exact, -0.0 too
+// 1 where every lane of the mask is set
+inline bool All(Vm m) { return __builtin_ia32_movmskpd256((Vd)m) == 0xF; }
 
 // Connection() of draft_gear.cc with its branches as selects; each expression keeps
 // the operand order of that function.
@@ -207,27 +209,38 @@ std::size_t VehiclesAvx2(const VehiclePointers& k, std::size_t n, const double* 
 std::size_t TrackAvx2(const TrackPointers& r, std::size_t begin, std::size_t end, const double* x,
                       const std::size_t* hint, const double* coupler, const double* minus_weight, double* curving,
                       double* drive, double* brake_pressure) {
-  const std::size_t ps = r.point_stride, ts = r.track_stride, last = r.n_points - 1;
+  constexpr std::size_t ps = kRoutePointDoubles, ts = kTrackDoubles;
+  const std::size_t last = r.n_points - 1;
+  const double* position = r.position;
+  const double* grade = r.grade;
+  const double* ratio = r.curving_ratio;
   for (std::size_t i = begin; i < end; i += kLanes) {
+    const Vd xi = Load(x + i);
+    const Vd d = Load(coupler + i - 1) - Load(coupler + i);
+    Store(brake_pressure + i, Splat(0.0));
+    // Route::TrackTable::Segment's test, x in [p_h, p_h+1) of the vehicle's hinted
+    // segment h (h < last); a vehicle in its segment is on the route, so At() is
+    // that segment's row. Most often the four vehicles share one segment (segments
+    // are hundreds of metres, a group of four some 50 m): its row once for all four.
+    const std::size_t h0 = hint[i];
+    if (h0 < last && hint[i + 1] == h0 && hint[i + 2] == h0 && hint[i + 3] == h0 &&
+        All((xi >= Splat(position[h0 * ps])) & (xi < Splat(position[(h0 + 1) * ps])))) {
+      Store(curving + i, Splat(ratio[h0 * ts]));
+      Store(drive + i, d + Load(minus_weight + i) * Splat(grade[h0 * ts]));  // GravityForce
+      continue;
+    }
     std::size_t h[kLanes], h1[kLanes];
     for (std::size_t k = 0; k < kLanes; ++k) {
       h[k] = hint[i + k];
       h1[k] = h[k] < last ? h[k] + 1 : h[k];  // in the table; the test fails there anyway
     }
-    const Vd xi = Load(x + i);
-    const Vd lo = {r.position[h[0] * ps], r.position[h[1] * ps], r.position[h[2] * ps], r.position[h[3] * ps]};
-    const Vd hi = {r.position[h1[0] * ps], r.position[h1[1] * ps], r.position[h1[2] * ps], r.position[h1[3] * ps]};
+    const Vd lo = {position[h[0] * ps], position[h[1] * ps], position[h[2] * ps], position[h[3] * ps]};
+    const Vd hi = {position[h1[0] * ps], position[h1[1] * ps], position[h1[2] * ps], position[h1[3] * ps]};
     const Vm below_last = {h[0] < last, h[1] < last, h[2] < last, h[3] < last};
-    // Route::TrackTable::Segment's test; a vehicle in its segment is on the route
-    const Vm in = (xi >= lo) & (xi < hi) & (below_last != 0);
-    if ((in[0] & in[1] & in[2] & in[3]) == 0) return i;
-    const Vd grade = {r.grade[h[0] * ts], r.grade[h[1] * ts], r.grade[h[2] * ts], r.grade[h[3] * ts]};
-    const Vd ratio = {r.curving_ratio[h[0] * ts], r.curving_ratio[h[1] * ts], r.curving_ratio[h[2] * ts],
-                      r.curving_ratio[h[3] * ts]};
-    Store(curving + i, ratio);
-    const Vd d = Load(coupler + i - 1) - Load(coupler + i);
-    Store(drive + i, d + Load(minus_weight + i) * grade);  // GravityForce
-    Store(brake_pressure + i, Splat(0.0));
+    if (!All((xi >= lo) & (xi < hi) & (below_last != 0))) return i;
+    const Vd g = {grade[h[0] * ts], grade[h[1] * ts], grade[h[2] * ts], grade[h[3] * ts]};
+    Store(curving + i, Vd{ratio[h[0] * ts], ratio[h[1] * ts], ratio[h[2] * ts], ratio[h[3] * ts]});
+    Store(drive + i, d + Load(minus_weight + i) * g);  // GravityForce
   }
   return end;
 }

@@ -128,13 +128,10 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
   if (n > 5 && route.n >= 2 && ConnectionKernelVectorised()) {
     // the interior vehicles four at a time while they stay in their hinted segments;
     // a group with a vehicle that left its segment one by one (that moves the hint)
-    static_assert(sizeof(RoutePoint) % sizeof(double) == 0 && sizeof(Route::Track) % sizeof(double) == 0);
-    const kernel::TrackPointers tp{&route.points[0].position_m,
-                                   &route.track[0].grade,
-                                   &route.track[0].curving_ratio,
-                                   sizeof(RoutePoint) / sizeof(double),
-                                   sizeof(Route::Track) / sizeof(double),
-                                   route.n};
+    static_assert(sizeof(RoutePoint) == kernel::kRoutePointDoubles * sizeof(double) &&
+                  sizeof(Route::Track) == kernel::kTrackDoubles * sizeof(double));
+    const kernel::TrackPointers tp{&route.points[0].position_m, &route.track[0].grade,
+                                   &route.track[0].curving_ratio, route.n};
     track_pass(0);
     rest = 1 + (n - 2) / 4 * 4;
     for (std::size_t i = 1; i < rest;) {
