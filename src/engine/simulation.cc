@@ -92,7 +92,9 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
   for (std::size_t i = 0; i < nc; ++i) {
     const double pw = coupler[i] * rate[i];
     p.gear += pw;
-    if (pw > 0.0) p.gear_loading += pw;
+    // without a branch (its outcome follows each connection's loading); adding +0.0
+    // leaves the sum as it was, which is never -0.0
+    p.gear_loading += pw > 0.0 ? pw : 0.0;
   }
   const VehicleConstants* vc = m.vehicle_constants.data();
   const CylinderState* cylinders = s.brake.cylinders.data();
