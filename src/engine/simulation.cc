@@ -767,10 +767,11 @@ double TripLoop::NextEvent(double t) const {
 void TripLoop::Advance() {
   prev_.Save(s_);
   have_prev_ = true;
-  any_stuck_ = false;
-  for (std::size_t i = 0; i < n_; ++i) {
+  std::uint8_t held = 0;  // any vehicle held (a loop without branches first)
+  for (const std::uint8_t k : s_.stuck) held |= k;
+  any_stuck_ = held != 0;
+  for (std::size_t i = 0; i < n_ && any_stuck_; ++i) {
     if (!s_.stuck[i]) continue;
-    any_stuck_ = true;
     hold_margin_[i] = std::max(0.0, ws_.hold_N[i] - std::abs(ws_.drive_N[i]));
   }
   const double t_next = NextEvent(s_.t_s);
