@@ -69,19 +69,23 @@ void FactorChain(const TrainModel& m, const TrainState& s, Workspace& ws, double
     bc[i] = carry = -e_far * inv;
   };
   double cp_prev = 0.0, ap_next = 0.0, e_up = 0.0, e_down = 0.0;
-  for (std::size_t k = 0; k < std::max(n_top, n_bottom); ++k) {
-    if (k < n_top) {  // row k from the top; e_up = e_{k-1}
-      const double e_k = e(k);
-      eliminate(k, e_up, e_k, true, cp_prev);
-      e_up = e_k;
-    }
-    if (k < n_bottom) {  // row j = n - 1 - k from the bottom; e_down = e_j
-      const std::size_t j = n - 1 - k;
-      const double e_jm1 = e(j - 1);
-      eliminate(j, e_jm1, e_down, false, ap_next);
-      e_down = e_jm1;
-    }
+  auto top = [&](std::size_t k) {  // row k from the top; e_up = e_{k-1}
+    const double e_k = e(k);
+    eliminate(k, e_up, e_k, true, cp_prev);
+    e_up = e_k;
+  };
+  auto bottom = [&](std::size_t k) {  // row j = n - 1 - k from the bottom; e_down = e_j
+    const std::size_t j = n - 1 - k;
+    const double e_jm1 = e(j - 1);
+    eliminate(j, e_jm1, e_down, false, ap_next);
+    e_down = e_jm1;
+  };
+  // n_top is n_bottom or n_bottom + 1
+  for (std::size_t k = 0; k < n_bottom; ++k) {
+    top(k);
+    bottom(k);
   }
+  if (n_top > n_bottom) top(n_bottom);
   // the middle row: e_up = e_{mid-1}, e_down = e_mid (0 at the ends of the train)
   const double a_m = mid > 0 ? -e_up : 0.0, c_m = mid + 1 < n ? -e_down : 0.0;
   ib[mid] = stuck[mid] ? 0.0 : 1.0 / (M[mid] - a_m - c_m - a_m * cp_prev - c_m * ap_next);
@@ -96,24 +100,23 @@ void SolveChain(const TrainModel& m, Workspace& ws, double* kv) {
   const double* ib = ws.tri_b.data();
   const double* bc = ws.tri_cp.data();
   double* r = ws.tri_r.data();
-  const std::size_t mid = n / 2, n_top = mid, n_bottom = n - 1 - mid, steps = std::max(n_top, n_bottom);
+  // n_top is n_bottom or n_bottom + 1 (FactorChain)
+  const std::size_t mid = n / 2, n_top = mid, n_bottom = n - 1 - mid;
   double y = 0.0, z = 0.0;  // eliminated right-hand sides of the rows before
-  for (std::size_t k = 0; k < steps; ++k) {
-    if (k < n_top) y = r[k] = r[k] * ib[k] - fa[k] * y;
-    if (k < n_bottom) {
-      const std::size_t j = n - 1 - k;
-      z = r[j] = r[j] * ib[j] - fa[j] * z;
-    }
+  for (std::size_t k = 0; k < n_bottom; ++k) {
+    const std::size_t j = n - 1 - k;
+    y = r[k] = r[k] * ib[k] - fa[k] * y;
+    z = r[j] = r[j] * ib[j] - fa[j] * z;
   }
+  if (n_top > n_bottom) y = r[n_bottom] = r[n_bottom] * ib[n_bottom] - fa[n_bottom] * y;
   const double x_mid = (r[mid] - fa[mid] * y - bc[mid] * z) * ib[mid];
   kv[mid] = x_mid;
   double up = x_mid, down = x_mid;
-  for (std::size_t k = steps; k-- > 0;) {
-    if (k < n_top) up = kv[k] = r[k] - bc[k] * up;
-    if (k < n_bottom) {
-      const std::size_t j = n - 1 - k;
-      down = kv[j] = r[j] - bc[j] * down;
-    }
+  if (n_top > n_bottom) up = kv[n_bottom] = r[n_bottom] - bc[n_bottom] * up;
+  for (std::size_t k = n_bottom; k-- > 0;) {
+    const std::size_t j = n - 1 - k;
+    up = kv[k] = r[k] - bc[k] * up;
+    down = kv[j] = r[j] - bc[j] * down;
   }
 }
 
