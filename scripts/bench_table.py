@@ -15,6 +15,7 @@ practice of LTD codes. Rows:
   - the whole trip with the default solver (wall time), against a reference with
     tolerances 16 times tighter replaying its controls, and that reference's floor;
   - sweep throughput with 1 and 2 threads, and the parallel efficiency;
+  - a sweep of 8 whole trips on 2 threads, and the time 1,000 would take at its rate;
   - peak resident memory of a 1,000-run and a 10,000-run scalar sweep.
 
 Usage: bench_table.py BUILD_DIR [--runs N] [--segment S] [--quick]
@@ -236,6 +237,20 @@ def main():
     print(f"\nsweep of 16 DP emergency stops: {rate[1]:.2f} runs/s on 1 thread, {rate[2]:.2f} runs/s on 2 threads, "
           f"parallel efficiency {100 * eff:.0f} % (median of {a.runs} back-to-back pairs: "
           + ", ".join(f"{100 * w1 / (2.0 * w2):.0f} %" for w1, w2 in zip(walls[1], walls[2])) + ")")
+
+    if not a.quick:
+        # a sweep of whole trips on 2 threads, scalar outputs only (no histories), as a
+        # 1,000-trip study would run: its time per trip, and that of 1,000 trips
+        n_trips = 8
+        whole_study = os.path.join(tmp, "whole_sweep.toml")
+        with open(whole_study, "w") as f:
+            f.write(f'scenario = "{TRIP}"\nseed = 1\ndesign = "lhs"\nsamples = {n_trips}\n'
+                    'outputs = ["max_buff_force", "max_draft_force", "kinetic", "balance_residual"]\n'
+                    '[[parameter]]\npath = "draft_gears.MT2.slack_mm"\nmin = 8.8\nmax = 10.8\n')
+        w, _p = run([hs, "sweep", whole_study, "-o", os.path.join(tmp, "whole_sweep.h5"), "-q", "--overwrite",
+                     "--threads", "2"])
+        print(f"\nsweep of {n_trips} whole case-study trips (MT2 slack 8.8 to 10.8 mm), 2 threads, scalar outputs: "
+              f"{w:.1f} s wall, {w / n_trips:.2f} s per trip; 1,000 trips at that rate: {1000 * w / n_trips / 60:.0f} min")
 
     # peak memory of scalar sweeps
     mem = {}

@@ -40,6 +40,7 @@ void Workspace::Resize(const TrainModel& m) {
   for (auto* a : {&delta_m, &delta_rate_mps, &coupler_N, &K_N_per_m, &C_Ns_per_m, &friction_decay, &error_flags}) a->assign(c, 0.0);
   // route hints index the previous model's route: a stale one must not carry over
   route_hint.assign(n, 0);
+  turned_index.assign(c, 0);
   power = power_start = PowerTerms{};
 }
 
@@ -624,8 +625,15 @@ void TripLoop::SearchPeaks() {
   const kernel::LoopTable& loops = Loops();
   double* turned = ws_.error_flags.data();  // free between steps
   if (have_prev_) loops.turns(nc_, prev_.v.data(), ws_.delta_rate_mps.data(), turned);
+  // the connections that turned, listed without branches (most did not)
+  std::size_t n_turned = 0;
+  std::size_t* turned_at = ws_.turned_index.data();
   for (std::size_t i = 0; i < nc_ && have_prev_; ++i) {
-    if (turned[i] == 0.0) continue;
+    turned_at[n_turned] = i;
+    n_turned += turned[i] != 0.0 ? 1 : 0;
+  }
+  for (std::size_t t = 0; t < n_turned; ++t) {
+    const std::size_t i = turned_at[t];
     const double r0 = prev_.v[i] - prev_.v[i + 1], r1 = ws_.delta_rate_mps[i];
     // only where the step could hold a new extreme of this connection
     const double F0 = prev_force_[i], F1 = ws_.coupler_N[i];
@@ -664,6 +672,8 @@ void TripLoop::SearchPeaks() {
   loops.acceleration_envelopes(n_, accel, env.max_abs_acceleration_mps2.data());
   double a_max = sum.max_abs_acceleration_mps2, v_max = sum.max_speed_mps, over = sum.max_overspeed_mps;
   int a_vehicle = sum.max_acceleration_vehicle;
+  const RoutePoint* points = m_.route.Tables().points;
+  const std::size_t* hint = ws_.route_hint.data();
   for (std::size_t i = 0; i < n_; ++i) {
     const double a = std::abs(accel[i]);
     if (a > a_max) {
@@ -672,7 +682,7 @@ void TripLoop::SearchPeaks() {
     }
     const double speed = std::abs(v[i]);
     v_max = std::max(v_max, speed);
-    over = std::max(over, speed - m_.route.SpeedLimitIn(ws_.route_hint[i]));
+    over = std::max(over, speed - points[hint[i]].speed_limit_mps);  // Route::SpeedLimitIn
   }
   sum.max_abs_acceleration_mps2 = a_max;
   sum.max_acceleration_vehicle = a_vehicle;

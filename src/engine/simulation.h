@@ -62,6 +62,7 @@ struct Workspace {
     double velocity = 0.0, force = 0.0, rate = 0.0;
   } step_errors;
   std::vector<std::size_t> route_hint;  // per vehicle: last route segment
+  std::vector<std::size_t> turned_index;  // scratch of the peak search, per connection
   // integrator stages
   std::vector<double> x1, v1, k1x, k1v, k2x, k2v, k3x, k3v;
   // rosenbrock2: the forces and powers of stage 1 (at the step's start), kept so a
