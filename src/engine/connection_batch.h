@@ -35,6 +35,7 @@ struct ConnectionBatch {
   // scale / v0 for -v0 < q < band_top. Improved smoothing: offset 1, scale 2,
   // band_top 0; traditional: offset 0, scale 1, band_top v0.
   std::vector<double> weight_offset, weight_scale, band_top_mps, v0_mps;
+  std::vector<double> weight_slope_per_mps;  // scale / v0, divided once here
   std::vector<double> table;        // 1 for a look-up-table gear (its regions differ)
   std::vector<std::size_t> scalar;  // connections evaluated one by one
   std::size_t size() const { return v0_mps.size(); }

@@ -16,7 +16,7 @@ struct SidePointers {
 
 struct BatchPointers {
   SidePointers draft, buff;
-  const double *weight_offset, *weight_scale, *band_top, *v0, *table;
+  const double *weight_offset, *weight_scale, *band_top, *v0, *weight_slope, *table;
 };
 
 // Eq. (1) of [Wu2014] on connections [0, n - n % 4), four at a time: F and, when

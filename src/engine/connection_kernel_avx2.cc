@@ -51,7 +51,7 @@ std::size_t Pass(const BatchPointers& b, std::size_t n, const double* delta, con
     Vd w = Load(b.weight_offset + i) + scale * q / v0;
     w = w > one ? one : w;
     w = w < minus_one ? minus_one : w;
-    const Vd dw_dq = (q < Load(b.band_top + i)) & (q > -v0) ? scale / v0 : zero;
+    const Vd dw_dq = (q < Load(b.band_top + i)) & (q > -v0) ? Load(b.weight_slope + i) : zero;  // scale / v0
     // spring F_s (Spring): preload ramp, power-law spring, saturation at full travel
     const Vd u = d - slack;
     const Vd e = pick(D.engagement, B.engagement);
@@ -164,10 +164,15 @@ std::size_t ConnectionErrorsAvx2(const BatchPointers& b, std::size_t nc, const d
     const Vd dev = (Vd)((Vm)dev_raw & INT64_MAX);
     const Vd dx = Load(ex + i) - Load(ex + j);
     const Vd ef = K * (Vd)((Vm)dx & INT64_MAX) + Load(C + j) * dev;
-    f_max = Max(f_max, table ? zero : ef * inv_tol_f);
-    r_max = Max(r_max, dev / tol_v);
+    // the largest errors first, over tolerance after the loop: a product with, or a
+    // quotient by, a positive number is monotone in IEEE arithmetic, so the largest
+    // of the quotients is the quotient of the largest
+    f_max = Max(f_max, table ? zero : ef);
+    r_max = Max(r_max, dev);
     Store(again + j, (reached | table) ? Splat(1.0) : zero);
   }
+  f_max = f_max * inv_tol_f;
+  r_max = r_max / tol_v;
   double f = *err_f, r = *err_r;
   for (std::size_t k = 0; k < kLanes; ++k) {
     f = f < f_max[k] ? f_max[k] : f;
