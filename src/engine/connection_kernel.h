@@ -39,12 +39,12 @@ void StribeckArgumentsAvx2(const BatchPointers& b, std::size_t begin, std::size_
 // tolerance and rate error over tolerance, folded into *err_f and *err_r. Lanes that
 // need the scalar code (a connection that reached another region in the step, whose
 // stiffness bound is computed there, and look-up-table gears) are flagged nonzero in
-// `again` (look-up-table lanes add nothing here). Max is exact in any order, so the
+// `again`, and counted in *n_again (look-up-table lanes add nothing here). Max is exact in any order, so the
 // result is the scalar loop's. Returns the count done.
 std::size_t ConnectionErrorsAvx2(const BatchPointers& b, std::size_t nc, const double* x_start, const double* x,
                                  const double* spacing, const double* ex, const double* ev, const double* K,
-                                 const double* C, double inv_tol_f, double tol_v, double* again, double* err_f,
-                                 double* err_r);
+                                 const double* C, double inv_tol_f, double tol_v, double* again,
+                                 std::size_t* n_again, double* err_f, double* err_r);
 
 // The vehicles' arrays the resistance pass reads (TrainModel::vehicle_batch).
 struct VehiclePointers {

@@ -143,10 +143,11 @@ inline Vd Max(Vd a, Vd b) { return a < b ? b : a; }  // std::max(a, b) lane by l
 
 std::size_t ConnectionErrorsAvx2(const BatchPointers& b, std::size_t nc, const double* x_start, const double* x,
                                  const double* spacing, const double* ex, const double* ev, const double* K_in,
-                                 const double* C, double inv_tol_f, double tol_v, double* again, double* err_f,
-                                 double* err_r) {
+                                 const double* C, double inv_tol_f, double tol_v, double* again,
+                                 std::size_t* n_again, double* err_f, double* err_r) {
   const Vd zero = Splat(0.0);
   Vd f_max = zero, r_max = zero;
+  Vm flagged = {0, 0, 0, 0};  // per lane, minus the count of connections flagged
   const std::size_t end = nc - nc % kLanes;
   for (std::size_t j = 0; j < end; j += kLanes) {
     const std::size_t i = j + 1;
@@ -169,8 +170,11 @@ std::size_t ConnectionErrorsAvx2(const BatchPointers& b, std::size_t nc, const d
     // of the quotients is the quotient of the largest
     f_max = Max(f_max, table ? zero : ef);
     r_max = Max(r_max, dev);
-    Store(again + j, (reached | table) ? Splat(1.0) : zero);
+    const Vm redo = reached | table;
+    Store(again + j, redo ? Splat(1.0) : zero);
+    flagged += redo;
   }
+  *n_again = static_cast<std::size_t>(-(flagged[0] + flagged[1] + flagged[2] + flagged[3]));
   f_max = f_max * inv_tol_f;
   r_max = r_max / tol_v;
   double f = *err_f, r = *err_r;

@@ -203,10 +203,11 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
     // look-up-table gear) once more one by one: their errors are at least the pass's,
     // and max is exact in any order, so the result is the loop's below
     double* again = ws.error_flags.data();
+    std::size_t n_again = 0;
     done = kernel::ConnectionErrorsAvx2(KernelPointers(m.connection_batch), nc, x_start, x, m.spacing_m.data(), ex,
                                         ev, ws.K_N_per_m.data(), ws.C_Ns_per_m.data(), inv_tol_f, tol_v, again,
-                                        &err_f, &err_r);
-    for (std::size_t j = 0; j < done; ++j)
+                                        &n_again, &err_f, &err_r);
+    for (std::size_t j = 0; j < done && n_again > 0; ++j)
       if (again[j] != 0.0) connection(j);
   }
 #endif
