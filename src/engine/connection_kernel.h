@@ -85,6 +85,8 @@ std::size_t TrackAvx2(const TrackPointers& r, std::size_t begin, std::size_t end
 // kAvx2Loops (connection_kernel_avx2.cc, x86-64 builds only). Loops() in
 // connection_batch.h picks one.
 struct LoopTable {
+  void (*differences)(std::size_t nc, const double* x, const double* v, const double* spacing, double* delta,
+                      double* rate);
   void (*stage1)(std::size_t n, double gh, double h, const double* x, const double* v, const double* k1v,
                  double* k1x, double* x1, double* v1);
   void (*stage2_rx)(std::size_t n, const double* v1, const double* k1x, double* k2x);

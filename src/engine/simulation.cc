@@ -78,10 +78,7 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
   double* C = ws.C_Ns_per_m.data();
   PowerTerms p;
   // connections: Eq. (1), delta_i = x_i - x_{i+1} - spacing_i, +F pulls i back and i+1 forward
-  for (std::size_t i = 0; i < nc; ++i) {
-    delta[i] = x[i] - x[i + 1] - spacing[i];
-    rate[i] = v[i] - v[i + 1];
-  }
+  Loops().differences(nc, x, v, spacing, delta, rate);
   EvaluateConnectionBatch(m.connection_batch, m.connection_constants.data(), m.connections.data(), delta, rate,
                           ws.friction_decay.data(), coupler, jacobian ? K : nullptr, jacobian ? C : nullptr);
   if (jacobian) {

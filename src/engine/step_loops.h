@@ -14,6 +14,16 @@
 namespace haulsim::step_loops {
 namespace {
 
+// The connections' deflections and rates, the first loop of EvaluateForces
+// (simulation.cc): delta_i = x_i - x_{i+1} - spacing_i, rate_i = v_i - v_{i+1}.
+inline void Differences(std::size_t nc, const double* __restrict x, const double* __restrict v,
+                        const double* __restrict spacing, double* __restrict delta, double* __restrict rate) {
+  for (std::size_t i = 0; i < nc; ++i) {
+    delta[i] = x[i] - x[i + 1] - spacing[i];
+    rate[i] = v[i] - v[i + 1];
+  }
+}
+
 // Stage 1's end point: k1x = v + g h k1v, x1 = x + h k1x, v1 = v + h k1v.
 inline void Stage1(std::size_t n, double gh, double h, const double* __restrict x, const double* __restrict v,
                    const double* __restrict k1v, double* __restrict k1x, double* __restrict x1,
