@@ -107,7 +107,7 @@ bool ConnectionKernelVectorised() {
 void UseScalarConnectionKernels(bool scalar_only) { g_scalar_only.store(scalar_only, std::memory_order_relaxed); }
 
 namespace kernel {
-const LoopTable kBaselineLoops = {&step_loops::Differences, &step_loops::Stage1,    &step_loops::Stage2Rx,
+const LoopTable kBaselineLoops = {&step_loops::AtRest, &step_loops::Differences, &step_loops::Stage1,    &step_loops::Stage2Rx,
                                   &step_loops::ChainRhs,    &step_loops::Update,    &step_loops::Turns,
                                   &step_loops::Envelopes,   &step_loops::AccelerationEnvelopes};
 }  // namespace kernel

@@ -85,6 +85,7 @@ std::size_t TrackAvx2(const TrackPointers& r, std::size_t begin, std::size_t end
 // kAvx2Loops (connection_kernel_avx2.cc, x86-64 builds only). Loops() in
 // connection_batch.h picks one.
 struct LoopTable {
+  std::size_t (*at_rest)(std::size_t n, const double* v, const double* v_prev, double rest);
   void (*differences)(std::size_t nc, const double* x, const double* v, const double* spacing, double* delta,
                       double* rate);
   void (*stage1)(std::size_t n, double gh, double h, const double* x, const double* v, const double* k1v,

@@ -238,19 +238,15 @@ namespace {
 bool UpdateStick(const TrainModel& m, TrainState& s, const Workspace& ws, const std::vector<double>& v_prev,
                  const std::vector<std::uint8_t>& released) {
   // Most steps have no vehicle held and none at rest: then the loop below changes
-  // nothing. That is found first without branches (counts, so that it vectorises).
+  // nothing. That is found first without branches (step_loops.h: AtRest).
   {
     const std::size_t n = s.v.size();
     const double* v = s.v.data();
     const double* vp = v_prev.data();
     const std::uint8_t* stuck = s.stuck.data();
-    const double rest = m.solver.rest_speed_mps;
-    std::int64_t candidates = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const bool crossed = (v[i] == 0.0) | (vp[i] * v[i] < 0.0) | (std::abs(v[i]) < rest);
-      candidates += (crossed | (stuck[i] != 0)) ? 1 : 0;
-    }
-    if (candidates == 0) return false;
+    std::uint8_t held = 0;
+    for (std::size_t i = 0; i < n; ++i) held |= stuck[i];
+    if (held == 0 && Loops().at_rest(n, v, vp, m.solver.rest_speed_mps) == 0) return false;
   }
   bool changed = false;
   for (std::size_t i = 0; i < s.v.size(); ++i) {

@@ -24,6 +24,15 @@ inline void Differences(std::size_t nc, const double* __restrict x, const double
   }
 }
 
+// How many vehicles are at rest by UpdateStick's test (simulation.cc): the velocity is
+// zero, crossed zero since v_prev, or is inside the rest band.
+inline std::size_t AtRest(std::size_t n, const double* __restrict v, const double* __restrict v_prev, double rest) {
+  long long count = 0;  // a count rather than a flag, so that the loop vectorises
+  for (std::size_t i = 0; i < n; ++i)
+    count += ((v[i] == 0.0) | (v_prev[i] * v[i] < 0.0) | (__builtin_fabs(v[i]) < rest)) ? 1 : 0;
+  return static_cast<std::size_t>(count);
+}
+
 // Stage 1's end point: k1x = v + g h k1v, x1 = x + h k1x, v1 = v + h k1v.
 inline void Stage1(std::size_t n, double gh, double h, const double* __restrict x, const double* __restrict v,
                    const double* __restrict k1v, double* __restrict k1x, double* __restrict x1,
