@@ -124,7 +124,10 @@ void EvaluateConnectionBatch(const ConnectionBatch& b, const ConnectionConstants
                              double* dF_dvelocity, ConnectionKernel kernel) {
   const std::size_t n = b.size();
   const bool both = dF_ddelta && dF_dvelocity;
-  if (kernel == ConnectionKernel::kScalar || !ConnectionKernelVectorised() || (!both && (dF_ddelta || dF_dvelocity))) {
+  // fewer than four connections (the impact tests of a calibration): no group for the
+  // pass, and one by one costs less than setting it up
+  if (kernel == ConnectionKernel::kScalar || n < 4 || !ConnectionKernelVectorised() ||
+      (!both && (dF_ddelta || dF_dvelocity))) {
     EvaluateConnections(c, p, n, delta, delta_dot, F, dF_ddelta, dF_dvelocity);
     return;
   }

@@ -198,7 +198,7 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   const std::size_t nc = n - 1;
   std::size_t done = 0;
 #if defined(HAULSIM_AVX2_KERNEL)
-  if (avx2) {
+  if (avx2 && nc >= 4) {
     // four at a time; the connections flagged again (another region reached, or a
     // look-up-table gear) once more one by one: their errors are at least the pass's,
     // and max is exact in any order, so the result is the loop's below
