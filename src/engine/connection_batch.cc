@@ -124,9 +124,10 @@ void EvaluateConnectionBatch(const ConnectionBatch& b, const ConnectionConstants
                              double* dF_dvelocity, ConnectionKernel kernel) {
   const std::size_t n = b.size();
   const bool both = dF_ddelta && dF_dvelocity;
-  // fewer than four connections (the impact tests of a calibration): no group for the
-  // pass, and one by one costs less than setting it up
-  if (kernel == ConnectionKernel::kScalar || n < 4 || !ConnectionKernelVectorised() ||
+  // Fewer than four connections (the impact tests of a calibration): no group for the
+  // pass, and one by one costs less than setting it up. Most of them outside the pass
+  // (a fitted spring exponent, look-up tables): the pass would be done for nothing.
+  if (kernel == ConnectionKernel::kScalar || n < 4 || 2 * b.scalar.size() > n || !ConnectionKernelVectorised() ||
       (!both && (dF_ddelta || dF_dvelocity))) {
     EvaluateConnections(c, p, n, delta, delta_dot, F, dF_ddelta, dF_dvelocity);
     return;
@@ -166,7 +167,8 @@ void EvaluateConnectionBatch(const ConnectionBatch& b, const ConnectionConstants
     }
   };
   for (std::size_t i = done; i < n; ++i) one_by_one(i);  // the last n % 4
-  for (const std::size_t i : b.scalar) one_by_one(i);
+  for (const std::size_t i : b.scalar)
+    if (i < done) one_by_one(i);  // those of the last n % 4 are done
 }
 
 }  // namespace haulsim
