@@ -113,6 +113,46 @@ TEST(ConnectionBatch, EveryKernelGivesEquationOneToTheBit) {
   if (!ConnectionKernelVectorised()) GTEST_LOG_(INFO) << "no AVX2 here: both kernels ran one by one";
 }
 
+// The batches that go one by one in whole or in part: fewer than four connections
+// (a calibration's impacts), most of them outside the pass (a fitted spring exponent),
+// and one-by-one connections among the last n % 4. Each against Eq. (1) evaluated
+// one connection at a time, to the bit.
+TEST(ConnectionBatch, SmallAndMostlyOneByOneBatchesGiveEquationOneToTheBit) {
+  const std::vector<DraftGearParams> all = Gears();
+  std::vector<std::vector<DraftGearParams>> trains;
+  for (std::size_t n : {1, 2, 3}) trains.emplace_back(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(n));
+  trains.emplace_back(all.begin(), all.begin() + 6);  // connection 5 (pow) in the last 6 % 4
+  std::vector<DraftGearParams> fitted = all;          // every connection outside the pass
+  for (DraftGearParams& g : fitted) g.buff.spring_exponent = g.draft.spring_exponent = 1.567;
+  trains.push_back(fitted);
+  for (const std::vector<DraftGearParams>& gears : trains) {
+    const std::size_t n = gears.size();
+    std::vector<ConnectionConstants> c(n);
+    for (std::size_t i = 0; i < n; ++i) c[i] = DeriveConnection(gears[i]);
+    const ConnectionBatch b = DeriveConnectionBatch(c);
+    std::vector<double> delta(n), rate(n), ex(n), F(n), dFd(n), dFv(n);
+    std::size_t states = 0;
+    for (double d = -0.2; d <= 0.2; d += 0.0013) {
+      for (double v : {-0.6, -0.03, -0.004, 0.0, 0.002, 0.01, 0.3}) {
+        for (std::size_t i = 0; i < n; ++i) {
+          delta[i] = d * (1.0 - 0.07 * static_cast<double>(i));
+          rate[i] = v * (1.0 + 0.3 * static_cast<double>(i));
+        }
+        EvaluateConnectionBatch(b, c.data(), gears.data(), delta.data(), rate.data(), ex.data(), F.data(), dFd.data(),
+                                dFv.data());
+        for (std::size_t i = 0; i < n; ++i) {
+          const ConnectionForce one = EvaluateConnection(gears[i], delta[i], rate[i]);
+          ASSERT_EQ(Bits(F[i]), Bits(one.F_N)) << n << " connections, connection " << i << " delta " << delta[i];
+          ASSERT_EQ(Bits(dFd[i]), Bits(one.dF_ddelta)) << n << " connections, connection " << i;
+          ASSERT_EQ(Bits(dFv[i]), Bits(one.dF_dvelocity)) << n << " connections, connection " << i;
+        }
+        ++states;
+      }
+    }
+    EXPECT_GT(states, 2000u);
+  }
+}
+
 // A whole trip through both kernels (connection forces, the track and resistance
 // passes, the step's error estimate and the divergence guard): a start from rest on a curve
 // (vehicles held, then breaking away), a slack run-out under full traction, then a
