@@ -26,9 +26,10 @@ if(HAULSIM_NATIVE)
   target_compile_options(haulsim_engine PRIVATE -march=native -ffp-contract=off)
 endif()
 # glibc's exp costs a third more through the wrapper that sets errno than the function
-# the wrapper calls, which glibc also exports (as __exp_finite). The Stribeck term of
-# the connection evaluation calls that function where it links, runs and gives exp's
-# results to the bit on this machine; anywhere else it calls std::exp.
+# the wrapper calls, which glibc also exports (as __exp_finite). The engine (exp.h:
+# the Stribeck term, the air brake's cylinder pressures) calls that function where it
+# links, runs and gives exp's results to the bit on this machine; anywhere else it
+# calls std::exp.
 include(CheckCXXSourceRuns)
 set(CMAKE_REQUIRED_QUIET ON)
 check_cxx_source_runs([=[
@@ -50,5 +51,5 @@ int main() {
 ]=] HAULSIM_GLIBC_EXP_CORE)
 unset(CMAKE_REQUIRED_QUIET)
 if(HAULSIM_GLIBC_EXP_CORE)
-  set_property(SOURCE connection_batch.cc APPEND PROPERTY COMPILE_DEFINITIONS HAULSIM_GLIBC_EXP_CORE)
+  target_compile_definitions(haulsim_engine PRIVATE HAULSIM_GLIBC_EXP_CORE)  # engine/exp.h
 endif()

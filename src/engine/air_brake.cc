@@ -5,6 +5,7 @@
 #include <limits>
 #include <sstream>
 
+#include "engine/exp.h"
 #include "engine/units.h"
 
 namespace haulsim {
@@ -30,15 +31,15 @@ double PhasePressure(const AirBrakeCurves& c, const BrakePhase& ph, double t) {
     const double p1 = std::max(ph.p0, c.emergency_first_stage_Pa);
     const double t1 = c.emergency_first_stage_time_s;
     const double r1 = c.emergency_first_stage_rate_per_s;
-    if (tau <= t1) return std::min(p1 + (ph.p0 - p1) * std::exp(-r1 * tau), ph.target);
-    const double p_t1 = std::min(p1 + (ph.p0 - p1) * std::exp(-r1 * t1), ph.target);
-    return ph.target + (p_t1 - ph.target) * std::exp(-ph.beta * (tau - t1));
+    if (tau <= t1) return std::min(p1 + (ph.p0 - p1) * Exp(-r1 * tau), ph.target);
+    const double p_t1 = std::min(p1 + (ph.p0 - p1) * Exp(-r1 * t1), ph.target);
+    return ph.target + (p_t1 - ph.target) * Exp(-ph.beta * (tau - t1));
   }
   // Eq. (6) from p0 (application) or the exponential fall (release), clamped to the
   // interval between p0 and the target. A release falls towards a point below zero
   // (kReleaseVentOffset_Pa) so that the cylinder is empty after a finite time.
   const double goal = ph.target == 0.0 && ph.p0 > 0.0 ? -kReleaseVentOffset_Pa : ph.target;
-  const double p = goal + (ph.p0 - goal) * std::exp(-ph.beta * tau);
+  const double p = goal + (ph.p0 - goal) * Exp(-ph.beta * tau);
   return std::clamp(p, std::min(ph.p0, ph.target), std::max(ph.p0, ph.target));
 }
 

@@ -5,28 +5,12 @@
 #include <cmath>
 
 #include "engine/connection_kernel.h"
+#include "engine/exp.h"
 #include "engine/step_loops.h"
-
-#if defined(HAULSIM_GLIBC_EXP_CORE)
-// glibc's exp without the wrapper that sets errno: the function the wrapper calls,
-// under the name glibc exports it by (src/engine/CMakeLists.txt checks, at configure
-// time, that it links and gives exp's results to the bit).
-extern "C" double haulsim_glibc_exp_core(double);
-__asm__(".symver haulsim_glibc_exp_core,__exp_finite@GLIBC_2.15");
-#endif
 
 namespace haulsim {
 
 namespace {
-
-// exp(x) to the bit, for the Stribeck term; x is finite and <= 0 here
-inline double StribeckExp(double x) {
-#if defined(HAULSIM_GLIBC_EXP_CORE)
-  return haulsim_glibc_exp_core(x);
-#else
-  return std::exp(x);
-#endif
-}
 
 void Append(ConnectionBatch::Side& b, const SideConstants& k) {
   b.slack_m.push_back(k.slack_m);
@@ -154,7 +138,7 @@ void EvaluateConnectionBatch(const ConnectionBatch& b, const ConnectionConstants
       ex[i] = out ? -std::abs(delta_dot[i]) / (dr ? vs_draft[i] : vs_buff[i]) : 0.0;
       if (out) engaged[m++] = static_cast<unsigned>(i);
     }
-    for (std::size_t k = 0; k < m; ++k) ex[engaged[k]] = StribeckExp(ex[engaged[k]]);
+    for (std::size_t k = 0; k < m; ++k) ex[engaged[k]] = Exp(ex[engaged[k]]);
   }
   done = kernel::PassAvx2(bp, n, delta, delta_dot, ex, F, dF_ddelta, dF_dvelocity);
 #endif

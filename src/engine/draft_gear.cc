@@ -5,6 +5,8 @@
 #include <tuple>
 #include <sstream>
 
+#include "engine/exp.h"
+
 namespace haulsim {
 
 void SplitSlack(DraftGearParams& p) {
@@ -116,7 +118,7 @@ inline double Solid(const SideConstants& k, double d_m, double& slope) {
 inline double Friction(const SideConstants& k, double speed_mps, double& slope) {
   // Stribeck-like decay from the static to the kinetic value:
   // mu(v) = mu_k + (mu_s - mu_k) exp(-|v| / v_s).
-  const double ex = std::exp(-speed_mps / k.stribeck_velocity_mps);
+  const double ex = Exp(-speed_mps / k.stribeck_velocity_mps);
   slope = -k.mu_drop * ex / k.stribeck_velocity_mps;
   return k.mu_kinetic + k.mu_drop * ex;
 }
