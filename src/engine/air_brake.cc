@@ -24,6 +24,17 @@ AirBrakeCurves::AirBrakeCurves() {
   charging_rate = PiecewiseLinear({50e3, 170e3}, {0.08, 0.15});
 }
 
+namespace {
+
+// The emergency phase's pressure at the end of its first stage (PhasePressure).
+double EmergencyFirstStageEnd(const AirBrakeCurves& c, const BrakePhase& ph) {
+  const double p1 = std::max(ph.p0, c.emergency_first_stage_Pa);
+  const double t1 = c.emergency_first_stage_time_s;
+  return std::min(p1 + (ph.p0 - p1) * Exp(-c.emergency_first_stage_rate_per_s * t1), ph.target);
+}
+
+}  // namespace
+
 double PhasePressure(const AirBrakeCurves& c, const BrakePhase& ph, double t) {
   const double tau = std::max(0.0, t - ph.t0);
   if (ph.emergency) {
@@ -32,7 +43,7 @@ double PhasePressure(const AirBrakeCurves& c, const BrakePhase& ph, double t) {
     const double t1 = c.emergency_first_stage_time_s;
     const double r1 = c.emergency_first_stage_rate_per_s;
     if (tau <= t1) return std::min(p1 + (ph.p0 - p1) * Exp(-r1 * tau), ph.target);
-    const double p_t1 = std::min(p1 + (ph.p0 - p1) * Exp(-r1 * t1), ph.target);
+    const double p_t1 = ph.has_first_stage_end ? ph.first_stage_end_Pa : EmergencyFirstStageEnd(c, ph);
     return ph.target + (p_t1 - ph.target) * Exp(-ph.beta * (tau - t1));
   }
   // Eq. (6) from p0 (application) or the exponential fall (release), clamped to the
@@ -74,6 +85,10 @@ void AddPhase(const AirBrakeCurves& c, CylinderState& cyl, const BrakePhase& ph_
   // a phase starting after the new one never happens: the new wave supersedes it
   while (cyl.count > 0 && cyl.phases[cyl.count - 1].t0 >= ph.t0) --cyl.count;
   ph.p0 = CylinderPressure(c, cyl, ph.t0);
+  if (ph.emergency) {  // once for the phase, not at every evaluation
+    ph.first_stage_end_Pa = EmergencyFirstStageEnd(c, ph);
+    ph.has_first_stage_end = true;
+  }
   // drop phases wholly in the past (keep the one in force now)
   while (cyl.count >= 2 && cyl.phases[1].t0 <= now) {
     for (int i = 1; i < cyl.count; ++i) cyl.phases[i - 1] = cyl.phases[i];

@@ -118,6 +118,10 @@ inline constexpr double kReleaseVentOffset_Pa = 5e3;
 struct BrakePhase {
   double t0 = 0.0, p0 = 0.0, target = 0.0, beta = 0.0;
   bool emergency = false;
+  // emergency: the pressure at the end of the first stage, which PhasePressure
+  // computes when it is not set (AddPhase sets it once for the phase)
+  bool has_first_stage_end = false;
+  double first_stage_end_Pa = 0.0;
 };
 
 // Per-vehicle brake state (in TrainState): the phases in order of their start

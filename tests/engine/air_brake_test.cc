@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 
 #include "validation/test_models.h"
 
@@ -202,6 +203,37 @@ TEST(AirBrake, SmallerReductionsNeverReleasePartially) {
   EXPECT_GE(CylinderPressure(p.curves, st.cylinders[9], 500.0), p_em);
   ApplyBrakeCommand(p, s, BrakeCommand{}, 500.0, st);  // release
   EXPECT_EQ(CylinderPressure(p.curves, st.cylinders[9], 700.0), 0.0);
+}
+
+// An emergency phase keeps its pressure at the end of the first stage (set once when
+// the phase is added); the pressures are those of the phase computing it afresh, to the
+// bit, before, at and after the end of the first stage, from empty and from a service
+// application.
+TEST(AirBrake, EmergencyFirstStageEndKeptWithThePhaseIsTheSame) {
+  AirBrakeParams p;
+  const std::vector<double> s = BrakePipePositions(std::vector<double>(10, 12.0));
+  for (const bool after_service : {false, true}) {
+    AirBrakeState st;
+    if (after_service) ApplyBrakeCommand(p, s, Service(100), 0.0, st);
+    ApplyBrakeCommand(p, s, Emergency(), 20.0, st);
+    int checked = 0;
+    for (const CylinderState& cyl : st.cylinders) {
+      const BrakePhase& kept = cyl.phases[cyl.count - 1];
+      ASSERT_TRUE(kept.emergency);
+      ASSERT_TRUE(kept.has_first_stage_end);
+      BrakePhase fresh = kept;
+      fresh.has_first_stage_end = false;
+      const double t1 = p.curves.emergency_first_stage_time_s;
+      for (double dt : {0.0, 0.5 * t1, t1, t1 + 1e-9, t1 + 0.3, t1 + 5.0, t1 + 60.0}) {
+        const double t = kept.t0 + dt;
+        const double a = PhasePressure(p.curves, kept, t), b = PhasePressure(p.curves, fresh, t);
+        ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "t - t0 = " << dt << ": " << a << " against " << b;
+        ++checked;
+      }
+      EXPECT_GT(kept.first_stage_end_Pa, 0.0);
+    }
+    EXPECT_EQ(checked, 70);
+  }
 }
 
 TEST(AirBrake, IndependentBrakeActsOnLocomotivesOnlyWithoutDelay) {
