@@ -60,6 +60,22 @@ std::size_t VehiclesAvx2(const VehiclePointers& k, std::size_t n, const double* 
                          const double* curving, const unsigned char* stuck, double* hold, double* force,
                          double* accel, double* propulsion_W, double* curving_W);
 
+// The vehicles' brake rigging and shoe friction (BrakeForce, air_brake.cc), one array
+// per constant (TrainModel::vehicle_batch).
+struct BrakePointers {
+  const double *piston_area, *rigging_ratio, *efficiency, *shoes, *a, *p, *b, *c, *d, *e;
+};
+
+// VehiclesAvx2 for a train with air-brake forces: p_cyl holds each vehicle's cylinder
+// pressure (already the larger of the automatic and the independent brake), and the
+// brake force BrakeForce(rigging, p_cyl, v) (0 where p_cyl is not > 0) joins the
+// resistances; air_brake_W gets its power per vehicle. The same operations in the same
+// order as the last pass of EvaluateForces. Returns the count done.
+std::size_t BrakingVehiclesAvx2(const VehiclePointers& k, const BrakePointers& r, std::size_t n, const double* v,
+                                const double* drive, const double* curving, const unsigned char* stuck,
+                                const double* p_cyl, double* hold, double* force, double* accel,
+                                double* propulsion_W, double* curving_W, double* air_brake_W);
+
 // The route's tables as the track pass reads them (Route::TrackTable): the segment
 // start positions of RoutePoint rows (kRoutePointDoubles doubles each), the grades
 // and curving ratios of Route::Track rows (kTrackDoubles each); n_points rows.

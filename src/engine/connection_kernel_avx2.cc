@@ -187,9 +187,14 @@ std::size_t ConnectionErrorsAvx2(const BatchPointers& b, std::size_t nc, const d
   return end;
 }
 
-std::size_t VehiclesAvx2(const VehiclePointers& k, std::size_t n, const double* v, const double* drive,
-                         const double* curving, const unsigned char* stuck, double* hold, double* force,
-                         double* accel, double* propulsion_W, double* curving_W) {
+namespace {
+
+// The resistance pass, with the brake force of BrakeForce (air_brake.cc) where kBraking.
+template <bool kBraking>
+std::size_t Vehicles(const VehiclePointers& k, const BrakePointers* r, std::size_t n, const double* v,
+                     const double* drive, const double* curving, const unsigned char* stuck, const double* p_cyl,
+                     double* hold, double* force, double* accel, double* propulsion_W, double* curving_W,
+                     double* air_brake_W) {
   const Vd zero = Splat(0.0), one = Splat(1.0), minus_one = Splat(-1.0);
   const double g = 9.80665;  // units::kGravity_mps2 (units.h is not included here)
   const std::size_t end = n - n % kLanes;
@@ -202,17 +207,47 @@ std::size_t VehiclesAvx2(const VehiclePointers& k, std::size_t n, const double* 
     const Vd w0 = Load(k.davis_a + i) + Load(k.davis_b + i) * vk + Load(k.davis_c + i) * vk * vk;
     const Vd Rp = w0 / 1000.0 * mass * g;
     const Vd Rc = Load(curving + i) * mass * g;  // CurvingResistance
+    Vd Fab = zero;
+    if constexpr (kBraking) {
+      // BrakeForce: the total shoe force, then the shoe friction mu(v, K)
+      const Vd p = Load(p_cyl + i);
+      const Vd shoe_total = p * Load(r->piston_area + i) * Load(r->rigging_ratio + i) * Load(r->efficiency + i);
+      const Vd K = shoe_total / 1000.0 / Load(r->shoes + i);  // units::NToKn, per shoe
+      const Vd vkmh = speed * 3.6;                              // units::MpsToKmh
+      const Vd fd = Load(r->d + i), fb = Load(r->b + i);
+      const Vd mu = Load(r->a + i) * (Load(r->p + i) * K + fb) / (Load(r->c + i) * K + fb) * (vkmh + fd) /
+                    (Load(r->e + i) * vkmh + fd);
+      Fab = p > zero ? shoe_total * mu : zero;
+    }
     const Vd dr = Load(drive + i);
-    Store(hold + i, Load(k.hold + i) + Rc + zero);
+    Store(hold + i, Load(k.hold + i) + Rc + Fab);
     const Vm held = Vm{stuck[i], stuck[i + 1], stuck[i + 2], stuck[i + 3]} != 0;
     const Vd dir = vi > zero ? one : (vi < zero ? minus_one : (dr > zero ? one : minus_one));
-    const Vd F = held ? zero : dr - dir * (Rp + Rc + zero);
+    const Vd F = held ? zero : dr - dir * (Rp + Rc + Fab);
     Store(force + i, F);
     Store(accel + i, F * Load(k.inv_inertia + i));
     Store(propulsion_W + i, held ? zero : Rp * speed);
     Store(curving_W + i, held ? zero : Rc * speed);
+    if constexpr (kBraking) Store(air_brake_W + i, held ? zero : Fab * speed);
   }
   return end;
+}
+
+}  // namespace
+
+std::size_t VehiclesAvx2(const VehiclePointers& k, std::size_t n, const double* v, const double* drive,
+                         const double* curving, const unsigned char* stuck, double* hold, double* force,
+                         double* accel, double* propulsion_W, double* curving_W) {
+  return Vehicles<false>(k, nullptr, n, v, drive, curving, stuck, nullptr, hold, force, accel, propulsion_W,
+                         curving_W, nullptr);
+}
+
+std::size_t BrakingVehiclesAvx2(const VehiclePointers& k, const BrakePointers& r, std::size_t n, const double* v,
+                                const double* drive, const double* curving, const unsigned char* stuck,
+                                const double* p_cyl, double* hold, double* force, double* accel,
+                                double* propulsion_W, double* curving_W, double* air_brake_W) {
+  return Vehicles<true>(k, &r, n, v, drive, curving, stuck, p_cyl, hold, force, accel, propulsion_W, curving_W,
+                        air_brake_W);
 }
 
 std::size_t TrackAvx2(const TrackPointers& r, std::size_t begin, std::size_t end, const double* x,

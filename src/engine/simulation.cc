@@ -34,7 +34,7 @@ Workspace::Workspace(const TrainModel& m) { Resize(m); }
 
 void Workspace::Resize(const TrainModel& m) {
   const std::size_t n = m.n_vehicles(), c = m.n_connections();
-  for (auto* a : {&force_N, &accel_mps2, &drive_N, &hold_N, &brake_pressure_Pa, &curving_ratio, &propulsion_W, &curving_W, &x1, &v1, &k1x, &k1v, &k2x, &k2v, &k3x, &k3v,
+  for (auto* a : {&force_N, &accel_mps2, &drive_N, &hold_N, &brake_pressure_Pa, &curving_ratio, &propulsion_W, &curving_W, &air_brake_W, &x1, &v1, &k1x, &k1v, &k2x, &k2v, &k3x, &k3v,
                   &force_start_N, &tri_a, &tri_b, &tri_r, &tri_cp, &chain_terms})
     a->assign(n, 0.0);
   for (auto* a : {&delta_m, &delta_rate_mps, &coupler_N, &K_N_per_m, &C_Ns_per_m, &friction_decay, &error_flags}) a->assign(c, 0.0);
@@ -158,18 +158,38 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
   }
   std::size_t done = 0;
 #if defined(HAULSIM_AVX2_KERNEL)
-  if (!braking && ConnectionKernelVectorised()) {
+  if (ConnectionKernelVectorised()) {
     // four at a time; the powers summed in order here, so the sums are the loop's
     const VehicleBatch& vb = m.vehicle_batch;
     const kernel::VehiclePointers kp{vb.mass_kg.data(), vb.davis_a.data(), vb.davis_b.data(), vb.davis_c.data(),
                                      vb.hold_N.data(),  vb.inv_inertia_per_kg.data()};
     const double* pw_p = ws.propulsion_W.data();
     const double* pw_c = ws.curving_W.data();
-    done = kernel::VehiclesAvx2(kp, n, v, drive_N, curving, stuck, hold_N, force, accel, ws.propulsion_W.data(),
-                                ws.curving_W.data());
-    for (std::size_t i = 0; i < done; ++i) {
-      p.propulsion += pw_p[i];
-      p.curving += pw_c[i];
+    const double* pw_a = ws.air_brake_W.data();
+    if (!braking) {
+      done = kernel::VehiclesAvx2(kp, n, v, drive_N, curving, stuck, hold_N, force, accel, ws.propulsion_W.data(),
+                                  ws.curving_W.data());
+      for (std::size_t i = 0; i < done; ++i) {
+        p.propulsion += pw_p[i];
+        p.curving += pw_c[i];
+      }
+    } else {
+      // the cylinder pressures one by one (the phases, Eq. (6)), then the brake
+      // forces with the resistances four at a time
+      const std::size_t end = n - n % 4;
+      for (std::size_t i = 0; i < end; ++i)
+        brake_pressure[i] = std::max(CylinderPressure(m.air_brake.curves, cylinders[i], t), brake_pressure[i]);
+      const kernel::BrakePointers kb{vb.piston_area_m2.data(), vb.rigging_ratio.data(), vb.rigging_efficiency.data(),
+                                     vb.shoes.data(),          vb.shoe_a.data(),        vb.shoe_p.data(),
+                                     vb.shoe_b.data(),         vb.shoe_c.data(),        vb.shoe_d.data(),
+                                     vb.shoe_e.data()};
+      done = kernel::BrakingVehiclesAvx2(kp, kb, n, v, drive_N, curving, stuck, brake_pressure, hold_N, force, accel,
+                                         ws.propulsion_W.data(), ws.curving_W.data(), ws.air_brake_W.data());
+      for (std::size_t i = 0; i < done; ++i) {
+        p.propulsion += pw_p[i];
+        p.curving += pw_c[i];
+        p.air_brake += pw_a[i];
+      }
     }
   }
 #endif

@@ -54,6 +54,7 @@ struct Workspace {
   // force evaluation outputs (connections)
   std::vector<double> delta_m, delta_rate_mps, coupler_N, K_N_per_m, C_Ns_per_m;
   std::vector<double> friction_decay;  // scratch: exp(-|v| / v_s) of each connection
+  std::vector<double> air_brake_W;     // scratch: each vehicle's brake power
   std::vector<double> error_flags;     // scratch of the step's error estimate (connections)
   PowerTerms power;
   // rosenbrock2: the local error of the step just tried, each criterion's largest

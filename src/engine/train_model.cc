@@ -100,6 +100,18 @@ void DeriveArrays(TrainModel& m) {
     vb.inv_inertia_per_kg.push_back(k.inv_inertia_per_kg);
     vb.minus_weight_N.push_back(k.resistance.minus_weight_N);
   }
+  for (const BrakeRigging& r : m.rigging) {
+    vb.piston_area_m2.push_back(r.piston_area_m2);
+    vb.rigging_ratio.push_back(r.rigging_ratio);
+    vb.rigging_efficiency.push_back(r.efficiency);
+    vb.shoes.push_back(r.shoes);
+    vb.shoe_a.push_back(r.friction.a);
+    vb.shoe_p.push_back(r.friction.p);
+    vb.shoe_b.push_back(r.friction.b);
+    vb.shoe_c.push_back(r.friction.c);
+    vb.shoe_d.push_back(r.friction.d);
+    vb.shoe_e.push_back(r.friction.e);
+  }
 }
 
 namespace {
@@ -172,7 +184,7 @@ void Validate(const TrainModel& m) {
     throw ModelError("connections", "spacing does not match the connections (DeriveArrays not run?)");
   if (m.connection_constants.size() != m.connections.size() || m.connection_batch.size() != m.connections.size() ||
       m.vehicle_constants.size() != n || m.vehicle_batch.mass_kg.size() != n ||
-      m.vehicle_batch.minus_weight_N.size() != n)
+      m.vehicle_batch.minus_weight_N.size() != n || m.vehicle_batch.shoe_e.size() != n)
     throw ModelError("connections", "the derived constants do not match the records (DeriveArrays not run?)");
   // the library types, then every vehicle as the engine reads it
   for (const VehicleType& t : m.types)

@@ -116,6 +116,10 @@ struct VehicleConstants {
 struct VehicleBatch {
   std::vector<double> mass_kg, davis_a, davis_b, davis_c, hold_N, inv_inertia_per_kg;
   std::vector<double> minus_weight_N;  // -m g, for the track pass
+  // the brake rigging and shoe friction (BrakeRigging, ShoeFriction), the shoe count
+  // as a double
+  std::vector<double> piston_area_m2, rigging_ratio, rigging_efficiency, shoes, shoe_a, shoe_p, shoe_b, shoe_c,
+      shoe_d, shoe_e;
 };
 
 // The model is built in two layers. The records (`types`, `gears` and the per-element

@@ -225,5 +225,52 @@ TEST(ConnectionBatch, TripIsTheSameThroughEitherKernel) {
   }
 }
 
+// The resistance pass with air-brake forces (BrakingVehiclesAvx2), both ways: a train
+// of 15 vehicles (not a multiple of four) with composite and cast-iron shoes and
+// differing riggings, rolling at 60 km/h into a service application, a release, an
+// emergency with the independent brake, and a stop. Every output, to the bit.
+TEST(ConnectionBatch, BrakedTripIsTheSameThroughEitherKernel) {
+  VehicleType loco = testing::SlackTestLocomotive();
+  VehicleType composite = testing::Wagon(90e3), cast_iron = testing::Wagon(100e3);
+  cast_iron.brake.friction = ShoeFriction::CastIron();
+  cast_iron.brake.rigging_ratio = 6.5;
+  cast_iron.brake.shoes = 4;
+  std::vector<std::uint16_t> seq(15, 1);
+  seq[0] = 0;
+  for (std::size_t i = 2; i < seq.size(); i += 3) seq[i] = 2;
+  TrainModel m = AssembleTrain({loco, composite, cast_iron}, seq, std::vector<DraftGearParams>(seq.size() - 1),
+                               testing::LevelRoute(8000.0));
+  m.initial.front_position_m = 1000.0;
+  m.initial.speed_mps.assign(seq.size(), units::KmhToMps(60.0));
+  Controls service, released, emergency;
+  service.brake.reduction_Pa = 70e3;
+  emergency.brake.emergency = true;
+  emergency.brake.independent = 1.0;
+  m.driving.mode = DrivingMode::kSchedule;
+  m.driving.schedule =
+      ControlSchedule(ScheduleAxis::kTime, {0.0, 1.0, 15.0, 30.0}, {Controls{}, service, released, emergency});
+  m.solver.max_time_s = 90.0;
+  Validate(m);
+
+  Workspace ws;
+  UseScalarConnectionKernels(true);
+  const TripResult a = RunTrip(m, ws);
+  UseScalarConnectionKernels(false);
+  const TripResult b = RunTrip(m, ws);
+  ASSERT_EQ(a.status, b.status) << b.message;
+  EXPECT_EQ(a.status, TripStatus::kStopped) << a.message;
+  EXPECT_EQ(a.summary.steps, b.summary.steps);
+  EXPECT_GT(a.energy.air_brake, 0.0);
+  EXPECT_EQ(Bits(a.energy.air_brake), Bits(b.energy.air_brake));
+  EXPECT_EQ(Bits(a.energy.propulsion_resistance), Bits(b.energy.propulsion_resistance));
+  EXPECT_EQ(Bits(a.energy.draft_gear), Bits(b.energy.draft_gear));
+  EXPECT_EQ(Bits(a.energy.kinetic), Bits(b.energy.kinetic));
+  EXPECT_EQ(Bits(a.summary.max_cylinder_pressure_Pa), Bits(b.summary.max_cylinder_pressure_Pa));
+  EXPECT_EQ(Bits(a.summary.max_buff_force_N), Bits(b.summary.max_buff_force_N));
+  for (std::size_t i = 0; i + 1 < seq.size(); ++i)
+    EXPECT_EQ(Bits(a.envelopes.min_force_N[i]), Bits(b.envelopes.min_force_N[i])) << "connection " << i;
+  if (!ConnectionKernelVectorised()) GTEST_LOG_(INFO) << "no AVX2 here: both trips ran one by one";
+}
+
 }  // namespace
 }  // namespace haulsim
