@@ -403,19 +403,24 @@ TEST_F(KillTest, KillNineThenResumeEqualsAnUninterruptedSweep) {
   const std::size_t total = 14;
   const std::string study = Write("study.toml", Head(11) + "design = \"lhs\"\nsamples = " + std::to_string(total) +
                                                     "\n" + kSlackParam + kDelayParam + kLayoutParam);
+  const auto ref_start = std::chrono::steady_clock::now();
   const Result ref = Run({"sweep", study, "-o", P("ref.h5"), "--threads", "2"});
+  // the kills below fall at fractions of this sweep's own duration, so that they land
+  // mid-sweep however fast the machine and the build are
+  const double ref_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - ref_start).count();
   ASSERT_EQ(ref.rc, 0) << ref.err;
   const SweepData want = ReadSweep(P("ref.h5"));
   ASSERT_EQ(want.status.size(), total);
 
   const unsigned seed = std::random_device{}();
   std::mt19937 gen(seed);
-  std::cerr << "random seed " << seed << "\n";
+  std::cerr << "random seed " << seed << ", the uninterrupted sweep took " << ref_s << " s\n";
   out_ = P("k.h5");
   journal_ = out_ + ".journal";
 
-  // kill 1, mid-sweep, after a random 2 to 6 s (and at least one finished run)
-  const double sleep1 = std::uniform_real_distribution<double>(2.0, 6.0)(gen);
+  // kill 1, mid-sweep, after a random 20 to 60 % of the uninterrupted sweep's time
+  // (and at least one finished run)
+  const double sleep1 = std::uniform_real_distribution<double>(0.2 * ref_s, 0.6 * ref_s)(gen);
   std::cerr << "kill 1 after " << sleep1 << " s\n";
   ASSERT_TRUE(KillMidway({"sweep", study, "-o", out_, "--threads", "2"}, "run1", sleep1, 0))
       << "the sweep finished within " << sleep1 << " s: the test needs more runs";
@@ -437,8 +442,9 @@ TEST_F(KillTest, KillNineThenResumeEqualsAnUninterruptedSweep) {
     EXPECT_EQ(ReadText(out_), h0) << "a refused resume changed the sweep file";
   }
 
-  // resume 1, killed again after a random 1 to 3 s (unless it finishes first)
-  const double sleep2 = std::uniform_real_distribution<double>(1.0, 3.0)(gen);
+  // resume 1, killed again after a random 10 to 40 % of that time (unless it finishes
+  // first)
+  const double sleep2 = std::uniform_real_distribution<double>(0.1 * ref_s, 0.4 * ref_s)(gen);
   std::cerr << "kill 2 after " << sleep2 << " s\n";
   int rc1 = -1;
   const bool killed2 = KillMidway({"sweep", study, "-o", out_, "--threads", "2", "--resume"}, "resume1", sleep2,
