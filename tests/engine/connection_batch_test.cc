@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <utility>
 #include <vector>
 
 namespace haulsim {
@@ -21,6 +22,17 @@ std::uint64_t Bits(double x) {
   std::uint64_t b;
   std::memcpy(&b, &x, sizeof b);
   return b;
+}
+
+// One trip run one by one (as on a processor without AVX2), then with the best
+// kernels this processor has.
+std::pair<TripResult, TripResult> BothWays(const TrainModel& m) {
+  Workspace ws;
+  UseScalarConnectionKernels(true);
+  TripResult a = RunTrip(m, ws);
+  UseScalarConnectionKernels(false);
+  TripResult b = RunTrip(m, ws);
+  return {std::move(a), std::move(b)};
 }
 
 // A train's worth of differing connections (13: not a multiple of the lane count).
@@ -180,11 +192,7 @@ TEST(ConnectionBatch, TripIsTheSameThroughEitherKernel) {
   m.solver.max_time_s = 40.0;
   Validate(m);
 
-  Workspace ws;
-  UseScalarConnectionKernels(true);
-  const TripResult a = RunTrip(m, ws);
-  UseScalarConnectionKernels(false);
-  const TripResult b = RunTrip(m, ws);
+  const auto [a, b] = BothWays(m);
   ASSERT_EQ(a.status, b.status) << b.message;
   EXPECT_GT(a.summary.steps, 1000);
   EXPECT_EQ(a.summary.steps, b.summary.steps);
@@ -214,10 +222,7 @@ TEST(ConnectionBatch, TripIsTheSameThroughEitherKernel) {
     TrainModel g = m;
     if (k == 0) g.solver.max_abs_acceleration_mps2 = 0.05;
     if (k == 1) g.solver.max_abs_force_N = 50e3;
-    UseScalarConnectionKernels(true);
-    const TripResult da = RunTrip(g, ws);
-    UseScalarConnectionKernels(false);
-    const TripResult db = RunTrip(g, ws);
+    const auto [da, db] = BothWays(g);
     EXPECT_EQ(da.status, TripStatus::kDiverged) << k;
     EXPECT_EQ(db.status, TripStatus::kDiverged) << k;
     EXPECT_EQ(da.message, db.message);
@@ -252,11 +257,7 @@ TEST(ConnectionBatch, BrakedTripIsTheSameThroughEitherKernel) {
   m.solver.max_time_s = 90.0;
   Validate(m);
 
-  Workspace ws;
-  UseScalarConnectionKernels(true);
-  const TripResult a = RunTrip(m, ws);
-  UseScalarConnectionKernels(false);
-  const TripResult b = RunTrip(m, ws);
+  const auto [a, b] = BothWays(m);
   ASSERT_EQ(a.status, b.status) << b.message;
   EXPECT_EQ(a.status, TripStatus::kStopped) << a.message;
   EXPECT_EQ(a.summary.steps, b.summary.steps);
