@@ -138,9 +138,11 @@ EOF
 cd "$ROOT" || exit 2
 write_study ref_study.toml
 "$HAULSIM" sweep ref_study.toml -o ref.h5 -q --threads 1 > /dev/null 2> ref.err || { cat ref.err; exit 1; }
+# eight kept histories: the Ctrl-C case below signals at the first one replayed, and
+# seven more replays keep it well inside the replay however fast the build is
 HIST='
 [histories]
-first = 3
+first = 8
 interval_s = 5.0'
 write_study ref_hist_study.toml 12 "$HIST"
 "$HAULSIM" sweep ref_hist_study.toml -o ref_hist.h5 -q --threads 1 > /dev/null 2> ref.err || { cat ref.err; exit 1; }
@@ -257,7 +259,7 @@ finish_sweep "$SWEEP_PID"
 has first.err "interrupted by SIGINT (Ctrl-C) while the kept histories were replayed" "continue with --resume"
 crash_free first.err
 [ -e out.h5.journal ] || reasons+=("the journal was removed before the histories were written")
-resume_to_end study.toml "$ROOT/ref_hist.h5" 3
+resume_to_end study.toml "$ROOT/ref_hist.h5" 8
 report sigint_during_history_replay
 
 # --- the journal ---------------------------------------------------------------------
