@@ -91,9 +91,10 @@ bool ConnectionKernelVectorised() {
 void UseScalarConnectionKernels(bool scalar_only) { g_scalar_only.store(scalar_only, std::memory_order_relaxed); }
 
 namespace kernel {
-const LoopTable kBaselineLoops = {&step_loops::AtRest, &step_loops::Differences, &step_loops::Stage1,    &step_loops::Stage2Rx,
-                                  &step_loops::ChainRhs,    &step_loops::Update,    &step_loops::Turns,
-                                  &step_loops::Envelopes,   &step_loops::AccelerationEnvelopes};
+const LoopTable kBaselineLoops = {&step_loops::AtRest,   &step_loops::Differences,
+                                  &step_loops::Stage1,   &step_loops::Stage2Rx,  &step_loops::ChainRhs,
+                                  &step_loops::Update,   &step_loops::Turns,     &step_loops::Envelopes,
+                                  &step_loops::AccelerationEnvelopes};
 }  // namespace kernel
 
 const kernel::LoopTable& Loops() {
@@ -118,26 +119,17 @@ void EvaluateConnectionBatch(const ConnectionBatch& b, const ConnectionConstants
   }
   // exp(-|v| / v_s) of Friction(), on the side each connection loads, where it is
   // out of its slack (the pass masks the others): the exponents four at a time, then
-  // exp on the connections out of their slack only, a chunk at a time
+  // exp on the connections out of their slack only, a chunk at a time. Only for the
+  // connections the pass takes, [0, n - n % 4): the rest go one by one below.
   std::size_t done = 0;
 #if defined(HAULSIM_AVX2_KERNEL)
   const kernel::BatchPointers bp = KernelPointers(b);
-  const double* vs_draft = b.draft.stribeck_velocity_mps.data();
-  const double* vs_buff = b.buff.stribeck_velocity_mps.data();
-  const double* slack_draft = b.draft.slack_m.data();
-  const double* slack_buff = b.buff.slack_m.data();
-  constexpr std::size_t kChunk = 256;
+  const std::size_t n_pass = n - n % 4;
+  constexpr std::size_t kChunk = 256;  // a multiple of 4
   unsigned engaged[kChunk];
-  for (std::size_t begin = 0; begin < n; begin += kChunk) {
-    const std::size_t end = std::min(n, begin + kChunk);
-    std::size_t m = 0, i = end - (end - begin) % 4;
-    kernel::StribeckArgumentsAvx2(bp, begin, i, delta, delta_dot, ex, engaged, &m);
-    for (; i < end; ++i) {
-      const bool dr = delta[i] >= 0.0;
-      const bool out = !(std::abs(delta[i]) <= (dr ? slack_draft[i] : slack_buff[i]));
-      ex[i] = out ? -std::abs(delta_dot[i]) / (dr ? vs_draft[i] : vs_buff[i]) : 0.0;
-      if (out) engaged[m++] = static_cast<unsigned>(i);
-    }
+  for (std::size_t begin = 0; begin < n_pass; begin += kChunk) {
+    std::size_t m = 0;
+    kernel::StribeckArgumentsAvx2(bp, begin, std::min(n_pass, begin + kChunk), delta, delta_dot, ex, engaged, &m);
     for (std::size_t k = 0; k < m; ++k) ex[engaged[k]] = Exp(ex[engaged[k]]);
   }
   done = kernel::PassAvx2(bp, n, delta, delta_dot, ex, F, dF_ddelta, dF_dvelocity);

@@ -289,9 +289,10 @@ std::size_t TrackAvx2(const TrackPointers& r, std::size_t begin, std::size_t end
   return end;
 }
 
-const LoopTable kAvx2Loops = {&step_loops::AtRest, &step_loops::Differences, &step_loops::Stage1,    &step_loops::Stage2Rx,
-                              &step_loops::ChainRhs,    &step_loops::Update,    &step_loops::Turns,
-                              &step_loops::Envelopes,   &step_loops::AccelerationEnvelopes};
+const LoopTable kAvx2Loops = {&step_loops::AtRest,   &step_loops::Differences,
+                              &step_loops::Stage1,   &step_loops::Stage2Rx,  &step_loops::ChainRhs,
+                              &step_loops::Update,   &step_loops::Turns,     &step_loops::Envelopes,
+                              &step_loops::AccelerationEnvelopes};
 
 bool AnyOutOfBoundsAvx2(const double* x, const double* v, const double* accel, std::size_t n, double a_lim,
                         const double* force, std::size_t nc, double f_lim) {

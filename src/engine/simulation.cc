@@ -156,6 +156,11 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
     p.dynamic_brake += Fdb * std::abs(vi);
     if (braking) brake_pressure[i] = PhasePressure(m.air_brake.curves, independent[i], t);
   }
+  // the automatic brake's cylinder pressure of vehicle i, or the independent brake's
+  // already in brake_pressure[i] where that is larger
+  auto cylinder_pressure = [&](std::size_t i) {
+    return brake_pressure[i] = std::max(CylinderPressure(m.air_brake.curves, cylinders[i], t), brake_pressure[i]);
+  };
   std::size_t done = 0;
 #if defined(HAULSIM_AVX2_KERNEL)
   if (ConnectionKernelVectorised()) {
@@ -163,33 +168,26 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
     const VehicleBatch& vb = m.vehicle_batch;
     const kernel::VehiclePointers kp{vb.mass_kg.data(), vb.davis_a.data(), vb.davis_b.data(), vb.davis_c.data(),
                                      vb.hold_N.data(),  vb.inv_inertia_per_kg.data()};
-    const double* pw_p = ws.propulsion_W.data();
-    const double* pw_c = ws.curving_W.data();
-    const double* pw_a = ws.air_brake_W.data();
+    double* pw_p = ws.propulsion_W.data();
+    double* pw_c = ws.curving_W.data();
+    double* pw_a = ws.air_brake_W.data();
     if (!braking) {
-      done = kernel::VehiclesAvx2(kp, n, v, drive_N, curving, stuck, hold_N, force, accel, ws.propulsion_W.data(),
-                                  ws.curving_W.data());
-      for (std::size_t i = 0; i < done; ++i) {
-        p.propulsion += pw_p[i];
-        p.curving += pw_c[i];
-      }
+      done = kernel::VehiclesAvx2(kp, n, v, drive_N, curving, stuck, hold_N, force, accel, pw_p, pw_c);
     } else {
       // the cylinder pressures one by one (the phases, Eq. (6)), then the brake
       // forces with the resistances four at a time
-      const std::size_t end = n - n % 4;
-      for (std::size_t i = 0; i < end; ++i)
-        brake_pressure[i] = std::max(CylinderPressure(m.air_brake.curves, cylinders[i], t), brake_pressure[i]);
+      for (std::size_t i = 0; i < n - n % 4; ++i) cylinder_pressure(i);
       const kernel::BrakePointers kb{vb.piston_area_m2.data(), vb.rigging_ratio.data(), vb.rigging_efficiency.data(),
                                      vb.shoes.data(),          vb.shoe_a.data(),        vb.shoe_p.data(),
                                      vb.shoe_b.data(),         vb.shoe_c.data(),        vb.shoe_d.data(),
                                      vb.shoe_e.data()};
       done = kernel::BrakingVehiclesAvx2(kp, kb, n, v, drive_N, curving, stuck, brake_pressure, hold_N, force, accel,
-                                         ws.propulsion_W.data(), ws.curving_W.data(), ws.air_brake_W.data());
-      for (std::size_t i = 0; i < done; ++i) {
-        p.propulsion += pw_p[i];
-        p.curving += pw_c[i];
-        p.air_brake += pw_a[i];
-      }
+                                         pw_p, pw_c, pw_a);
+    }
+    for (std::size_t i = 0; i < done; ++i) {
+      p.propulsion += pw_p[i];
+      p.curving += pw_c[i];
+      if (braking) p.air_brake += pw_a[i];
     }
   }
 #endif
@@ -200,8 +198,7 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
     const double drive = drive_N[i];
     double Fab = 0.0;
     if (braking) {
-      const double p_cyl = std::max(CylinderPressure(m.air_brake.curves, cylinders[i], t), brake_pressure[i]);
-      brake_pressure[i] = p_cyl;
+      const double p_cyl = cylinder_pressure(i);
       Fab = p_cyl > 0.0 ? BrakeForce(rigging[i], p_cyl, vi) : 0.0;
     }
     // resistances and brakes oppose motion; at rest they hold up to the starting
@@ -247,6 +244,13 @@ double PotentialEnergy(const TrainModel& m, const std::vector<double>& x) {
 
 namespace {
 
+// Whether any vehicle is held at rest (a loop without branches, which vectorises).
+bool AnyHeld(const std::vector<std::uint8_t>& stuck) {
+  std::uint8_t held = 0;
+  for (const std::uint8_t k : stuck) held |= k;
+  return held != 0;
+}
+
 // Stick test for vehicles at rest (docs/model.md, stick/slip): a vehicle at rest stays at
 // rest while the net driving force is within what its starting resistance holds.
 // Vehicles whose velocity crossed zero in the last step, or is below
@@ -259,15 +263,8 @@ bool UpdateStick(const TrainModel& m, TrainState& s, const Workspace& ws, const 
                  const std::vector<std::uint8_t>& released) {
   // Most steps have no vehicle held and none at rest: then the loop below changes
   // nothing. That is found first without branches (step_loops.h: AtRest).
-  {
-    const std::size_t n = s.v.size();
-    const double* v = s.v.data();
-    const double* vp = v_prev.data();
-    const std::uint8_t* stuck = s.stuck.data();
-    std::uint8_t held = 0;
-    for (std::size_t i = 0; i < n; ++i) held |= stuck[i];
-    if (held == 0 && Loops().at_rest(n, v, vp, m.solver.rest_speed_mps) == 0) return false;
-  }
+  if (!AnyHeld(s.stuck) && Loops().at_rest(s.v.size(), s.v.data(), v_prev.data(), m.solver.rest_speed_mps) == 0)
+    return false;
   bool changed = false;
   for (std::size_t i = 0; i < s.v.size(); ++i) {
     if (released[i]) continue;
@@ -790,9 +787,7 @@ double TripLoop::NextEvent(double t) const {
 void TripLoop::Advance() {
   prev_.Save(s_);
   have_prev_ = true;
-  std::uint8_t held = 0;  // any vehicle held (a loop without branches first)
-  for (const std::uint8_t k : s_.stuck) held |= k;
-  any_stuck_ = held != 0;
+  any_stuck_ = AnyHeld(s_.stuck);
   for (std::size_t i = 0; i < n_ && any_stuck_; ++i) {
     if (!s_.stuck[i]) continue;
     hold_margin_[i] = std::max(0.0, ws_.hold_N[i] - std::abs(ws_.drive_N[i]));
