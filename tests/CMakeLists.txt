@@ -13,6 +13,7 @@ endfunction()
 
 haulsim_test(draft_gear_test engine/draft_gear_test.cc haulsim::engine)
 haulsim_test(connection_batch_test engine/connection_batch_test.cc haulsim::engine)
+haulsim_test(exp_test engine/exp_test.cc haulsim::engine)
 target_include_directories(connection_batch_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 haulsim_test(forces_test engine/forces_test.cc haulsim::engine)
 haulsim_test(driver_test engine/driver_test.cc haulsim::engine)

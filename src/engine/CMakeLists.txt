@@ -10,7 +10,8 @@ add_library(haulsim_engine
   train_model.cc
   simulation.cc
   integrator.cc
-  air_brake.cc)
+  air_brake.cc
+  exp.cc)
 add_library(haulsim::engine ALIAS haulsim_engine)
 target_include_directories(haulsim_engine PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(haulsim_engine PUBLIC HAULSIM_VERSION="${PROJECT_VERSION}")

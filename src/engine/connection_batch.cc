@@ -127,10 +127,14 @@ void EvaluateConnectionBatch(const ConnectionBatch& b, const ConnectionConstants
   const std::size_t n_pass = n - n % 4;
   constexpr std::size_t kChunk = 256;  // a multiple of 4
   unsigned engaged[kChunk];
-  for (std::size_t begin = 0; begin < n_pass; begin += kChunk) {
-    std::size_t m = 0;
-    kernel::StribeckArgumentsAvx2(bp, begin, std::min(n_pass, begin + kChunk), delta, delta_dot, ex, engaged, &m);
-    for (std::size_t k = 0; k < m; ++k) ex[engaged[k]] = Exp(ex[engaged[k]]);
+  if (ExpVectorised()) {
+    kernel::StribeckExpAvx2(bp, 0, n_pass, delta, delta_dot, GlibcExpTable(), ex);
+  } else {
+    for (std::size_t begin = 0; begin < n_pass; begin += kChunk) {
+      std::size_t m = 0;
+      kernel::StribeckArgumentsAvx2(bp, begin, std::min(n_pass, begin + kChunk), delta, delta_dot, ex, engaged, &m);
+      for (std::size_t k = 0; k < m; ++k) ex[engaged[k]] = Exp(ex[engaged[k]]);
+    }
   }
   done = kernel::PassAvx2(bp, n, delta, delta_dot, ex, F, dF_ddelta, dF_dvelocity);
 #endif

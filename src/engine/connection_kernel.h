@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 
 namespace haulsim::kernel {
 
@@ -33,6 +34,19 @@ std::size_t PassAvx2(const BatchPointers& b, std::size_t n, const double* delta,
 // EvaluateConnectionBatch (connection_batch.cc).
 void StribeckArgumentsAvx2(const BatchPointers& b, std::size_t begin, std::size_t end, const double* delta,
                            const double* rate, double* ex, unsigned* engaged, std::size_t* n_engaged);
+
+// exp of x[0..n) into y (n a multiple of 4), four lanes at a time, with the operations
+// of glibc's exp in its FMA code (table: GlibcExpTable() of exp.h): the same number
+// as glibc's exp to the bit where glibc runs that code. Lanes that glibc hands to
+// its slow path (|x| >= 512, infinities, NaN) call exp itself. For processors with
+// AVX2 and FMA (ExpVectorised()).
+void ExpAvx2Fma(const std::uint64_t* table, const double* x, double* y, std::size_t n);
+
+// StribeckArgumentsAvx2 followed by exp, four at a time (ExpAvx2Fma) on every lane:
+// ex holds exp(-|v| / v_s) where the connection is out of its slack and 1 elsewhere
+// (which the pass masks).
+void StribeckExpAvx2(const BatchPointers& b, std::size_t begin, std::size_t end, const double* delta,
+                     const double* rate, const std::uint64_t* table, double* ex);
 
 // The connection part of rosenbrock2's local error estimate (StepRos2 in
 // integrator.cc) over connections [0, nc - nc % 4): the largest force error over

@@ -5,6 +5,8 @@
 
 #include <cstdint>
 
+#include <immintrin.h>  // only the FMA and gather intrinsics, which are never out of line
+
 namespace haulsim::kernel {
 
 namespace {
@@ -119,6 +121,70 @@ void StribeckArgumentsAvx2(const BatchPointers& b, std::size_t begin, std::size_
     }
   }
   *n_engaged = m;
+}
+
+namespace {
+
+// exp four lanes at a time, operation for operation glibc's exp (sysdeps/ieee754/
+// dbl-64/e_exp.c, 2018 on) as its FMA code runs it: x = (k + r / (ln 2 / 128)) ln 2 / 128
+// with k the nearest integer to x 128 / ln 2, exp(x) = 2^(k/128) exp(r), 2^(k/128) from
+// the table and exp(r) - 1 by a polynomial of degree 5. The fused multiply-adds are
+// where that code has them. Lanes with |x| < 2^-54 give 1 + x, as glibc returns; those
+// glibc takes its slow path for (|x| >= 512, infinities, NaN) call exp.
+constexpr double kInvLn2N = 0x1.71547652b82fep+7;  // 128 / ln 2
+constexpr double kNegLn2HiN = -0x1.62e42fefa0000p-8;
+constexpr double kNegLn2LoN = -0x1.cf79abc9e3b3ap-47;  // -ln 2 / 128 = hi + lo
+constexpr double kShift = 0x1.8p52;                     // rounds to an integer
+constexpr double kC2 = 0x1.ffffffffffdbdp-2, kC3 = 0x1.555555555543cp-3, kC4 = 0x1.55555cf172b91p-5,
+                 kC5 = 0x1.1111167a4d017p-7;
+typedef std::uint64_t Vu __attribute__((vector_size(32)));
+
+__attribute__((target("avx2,fma"))) inline Vd Exp4(Vd x, const std::uint64_t* table) {
+  const Vm t = (Vm)(((Vu)x >> 52) & 0x7ff) - 0x3c9;  // exponent, from 2^-54 up
+  const Vd kd_shifted = _mm256_fmadd_pd(x, Splat(kInvLn2N), Splat(kShift));
+  const Vu ki = (Vu)kd_shifted;
+  const Vd kd = kd_shifted - Splat(kShift);
+  Vd r = _mm256_fmadd_pd(kd, Splat(kNegLn2HiN), x);
+  r = _mm256_fmadd_pd(kd, Splat(kNegLn2LoN), r);
+  const __m256i index = (__m256i)((ki & 127) * 2);
+  const Vd tail = _mm256_i64gather_pd(reinterpret_cast<const double*>(table), index, 8);
+  const Vu scale_bits =
+      (Vu)_mm256_i64gather_epi64(reinterpret_cast<const long long*>(table + 1), index, 8) + (ki << 45);
+  const Vd p23 = _mm256_fmadd_pd(r, Splat(kC3), Splat(kC2));
+  const Vd r2 = r * r;
+  const Vd p45 = _mm256_fmadd_pd(r, Splat(kC5), Splat(kC4));
+  const Vd sum = _mm256_fmadd_pd(p23, r2, r + tail);
+  const Vd tmp = _mm256_fmadd_pd(r2 * r2, p45, sum);
+  const Vd scale = (Vd)scale_bits;
+  Vd y = _mm256_fmadd_pd(scale, tmp, scale);
+  y = t < 0 ? Splat(1.0) + x : y;
+  const Vm slow = t > 0x3e;
+  if (__builtin_ia32_movmskpd256((Vd)slow) != 0)
+    for (std::size_t k = 0; k < kLanes; ++k)
+      if (slow[k]) y[k] = __builtin_exp(x[k]);
+  return y;
+}
+
+}  // namespace
+
+__attribute__((target("avx2,fma"))) void ExpAvx2Fma(const std::uint64_t* table, const double* x, double* y,
+                                                    std::size_t n) {
+  for (std::size_t i = 0; i < n; i += kLanes) Store(y + i, Exp4(Load(x + i), table));
+}
+
+__attribute__((target("avx2,fma"))) void StribeckExpAvx2(const BatchPointers& b, std::size_t begin,
+                                                         std::size_t end, const double* delta, const double* rate,
+                                                         const std::uint64_t* table, double* ex) {
+  const SidePointers& D = b.draft;
+  const SidePointers& B = b.buff;
+  const Vd zero = Splat(0.0);
+  for (std::size_t i = begin; i < end; i += kLanes) {
+    const Vd dl = Load(delta + i);
+    const Vm dr = dl >= zero;
+    const Vm out = (Abs(dl) <= (dr ? Load(D.slack + i) : Load(B.slack + i))) == 0;
+    const Vd vs = dr ? Load(D.stribeck_velocity + i) : Load(B.stribeck_velocity + i);
+    Store(ex + i, Exp4(out ? -Abs(Load(rate + i)) / vs : zero, table));
+  }
 }
 
 namespace {

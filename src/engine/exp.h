@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 
 #if defined(HAULSIM_GLIBC_EXP_CORE)
 extern "C" double haulsim_glibc_exp_core(double);
@@ -23,5 +24,18 @@ inline double Exp(double x) {
   return std::exp(x);
 #endif
 }
+
+}  // namespace haulsim
+
+namespace haulsim {
+
+// glibc's table for exp, computed afresh (exp.cc): 256 entries, for the four-lane exp.
+const std::uint64_t* GlibcExpTable();
+
+// True when the kernels compute exp four lanes at a time (kernel::ExpAvx2Fma): on an
+// x86-64 processor with AVX2 and FMA, where glibc's exp runs its FMA code, once a
+// check on 4,096 arguments has found every lane equal to Exp() to the bit; and not
+// when the one-by-one kernels are asked for (UseScalarConnectionKernels).
+bool ExpVectorised();
 
 }  // namespace haulsim
