@@ -7,6 +7,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "engine/brake_phase.h"
+
 namespace haulsim::kernel {
 
 // One side of every connection (draft or buff): entry i is connection i.
@@ -47,6 +49,21 @@ void ExpAvx2Fma(const std::uint64_t* table, const double* x, double* y, std::siz
 // (which the pass masks).
 void StribeckExpAvx2(const BatchPointers& b, std::size_t begin, std::size_t end, const double* delta,
                      const double* rate, const std::uint64_t* table, double* ex);
+
+// The first stage of an emergency application and the release's vent offset
+// (AirBrakeCurves and kReleaseVentOffset_Pa of air_brake.h).
+struct BrakeCurveConstants {
+  double first_stage_Pa, first_stage_time_s, first_stage_rate_per_s, release_vent_offset_Pa;
+};
+
+// The automatic brake's cylinder pressures at t of vehicles [begin, end) (end - begin
+// a multiple of 4), four at a time with exp as ExpAvx2Fma: p_cyl[i] becomes the larger
+// of CylinderPressure() (air_brake.h) and p_cyl[i] (the independent brake's), with
+// the operations of CylinderPressure and PhasePressure lane by lane. Returns the
+// start of the first group with an emergency phase that has no kept first-stage end
+// (the caller does that group one by one, then calls again), else end.
+std::size_t CylinderPressuresAvx2(const CylinderState* cylinders, std::size_t begin, std::size_t end, double t,
+                                  const BrakeCurveConstants& c, const std::uint64_t* table, double* p_cyl);
 
 // The connection part of rosenbrock2's local error estimate (StepRos2 in
 // integrator.cc) over connections [0, nc - nc % 4): the largest force error over

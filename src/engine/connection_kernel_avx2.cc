@@ -3,6 +3,7 @@
 #include "engine/connection_kernel.h"
 #include "engine/step_loops.h"
 
+#include <cstddef>
 #include <cstdint>
 
 #include <immintrin.h>  // only the FMA and gather intrinsics, which are never out of line
@@ -146,10 +147,10 @@ __attribute__((target("avx2,fma"))) inline Vd Exp4(Vd x, const std::uint64_t* ta
   const Vd kd = kd_shifted - Splat(kShift);
   Vd r = _mm256_fmadd_pd(kd, Splat(kNegLn2HiN), x);
   r = _mm256_fmadd_pd(kd, Splat(kNegLn2LoN), r);
-  const __m256i index = (__m256i)((ki & 127) * 2);
-  const Vd tail = _mm256_i64gather_pd(reinterpret_cast<const double*>(table), index, 8);
+  const Vu index = (ki & 127) * 2;
+  const Vd tail = (Vd)Vu{table[index[0]], table[index[1]], table[index[2]], table[index[3]]};
   const Vu scale_bits =
-      (Vu)_mm256_i64gather_epi64(reinterpret_cast<const long long*>(table + 1), index, 8) + (ki << 45);
+      Vu{table[index[0] + 1], table[index[1] + 1], table[index[2] + 1], table[index[3] + 1]} + (ki << 45);
   const Vd p23 = _mm256_fmadd_pd(r, Splat(kC3), Splat(kC2));
   const Vd r2 = r * r;
   const Vd p45 = _mm256_fmadd_pd(r, Splat(kC5), Splat(kC4));
@@ -185,6 +186,85 @@ __attribute__((target("avx2,fma"))) void StribeckExpAvx2(const BatchPointers& b,
     const Vd vs = dr ? Load(D.stribeck_velocity + i) : Load(B.stribeck_velocity + i);
     Store(ex + i, Exp4(out ? -Abs(Load(rate + i)) / vs : zero, table));
   }
+}
+
+__attribute__((target("avx2,fma"))) std::size_t CylinderPressuresAvx2(const CylinderState* cylinders,
+                                                                      std::size_t begin, std::size_t end, double t,
+                                                                      const BrakeCurveConstants& c,
+                                                                      const std::uint64_t* table, double* p_cyl) {
+  const Vd zero = Splat(0.0), t1 = Splat(c.first_stage_time_s), stage = Splat(c.first_stage_Pa);
+  for (std::size_t i = begin; i < end; i += kLanes) {
+    // CylinderPressure: the last phase that has started. Mostly every lane is in its
+    // last phase, read straight; otherwise the phase is found lane by lane.
+    Vd t0, p0, target, beta, stage_end, before = zero;
+    Vm started, emergency;
+    const CylinderState* g = cylinders + i;
+    const int c0 = g[0].count, c1 = g[1].count, c2 = g[2].count, c3 = g[3].count;
+    bool gathered = (c0 > 0) & (c1 > 0) & (c2 > 0) & (c3 > 0);
+    if (gathered) {
+      const BrakePhase &a0 = g[0].phases[c0 - 1], &a1 = g[1].phases[c1 - 1], &a2 = g[2].phases[c2 - 1],
+                       &a3 = g[3].phases[c3 - 1];
+      t0 = Vd{a0.t0, a1.t0, a2.t0, a3.t0};
+      started = Splat(t) >= t0;
+      gathered = All(started);
+      if (gathered) {
+        emergency = Vm{a0.emergency, a1.emergency, a2.emergency, a3.emergency} != 0;
+        const Vm kept = Vm{a0.has_first_stage_end, a1.has_first_stage_end, a2.has_first_stage_end,
+                           a3.has_first_stage_end} != 0;
+        if (__builtin_ia32_movmskpd256((Vd)(emergency & ~kept)) != 0) return i;
+        p0 = Vd{a0.p0, a1.p0, a2.p0, a3.p0};
+        target = Vd{a0.target, a1.target, a2.target, a3.target};
+        beta = Vd{a0.beta, a1.beta, a2.beta, a3.beta};
+        stage_end = Vd{a0.first_stage_end_Pa, a1.first_stage_end_Pa, a2.first_stage_end_Pa, a3.first_stage_end_Pa};
+      }
+    }
+    if (!gathered) {
+      alignas(32) double lane[7][kLanes];  // t0, p0, target, beta, first-stage end, before, kind
+      for (std::size_t k = 0; k < kLanes; ++k) {
+        const CylinderState& cyl = cylinders[i + k];
+        int j = cyl.count - 1;
+        while (j >= 0 && !(t >= cyl.phases[j].t0)) --j;
+        const BrakePhase& ph = cyl.phases[j < 0 ? 0 : j];
+        if (j >= 0 && ph.emergency && !ph.has_first_stage_end) return i;
+        lane[0][k] = ph.t0;
+        lane[1][k] = ph.p0;
+        lane[2][k] = ph.target;
+        lane[3][k] = ph.beta;
+        lane[4][k] = ph.first_stage_end_Pa;
+        lane[5][k] = cyl.count > 0 ? ph.p0 : 0.0;                // before the first phase
+        lane[6][k] = j < 0 ? 0.0 : (ph.emergency ? 2.0 : 1.0);  // not started, Eq. (6), emergency
+      }
+      t0 = Load(lane[0]);
+      p0 = Load(lane[1]);
+      target = Load(lane[2]);
+      beta = Load(lane[3]);
+      stage_end = Load(lane[4]);
+      before = Load(lane[5]);
+      const Vd kind = Load(lane[6]);
+      started = kind != zero;
+      emergency = kind == Splat(2.0);
+    }
+    // PhasePressure, both forms, with one exp per lane
+    const Vd d = Splat(t) - t0;
+    const Vd tau = zero < d ? d : zero;  // std::max(0.0, t - t0)
+    const Vm first = tau <= t1;
+    const Vd arg = emergency ? (first ? Splat(-c.first_stage_rate_per_s) * tau : -beta * (tau - t1))
+                                  : -beta * tau;
+    const Vd ex = Exp4(arg, table);
+    // emergency: the first stage, clamped at the target, then the slower rise
+    const Vd p1 = p0 < stage ? stage : p0;
+    const Vd rise = p1 + (p0 - p1) * ex;
+    const Vd pe = first ? (target < rise ? target : rise) : target + (stage_end - target) * ex;
+    // Eq. (6), or the release towards the vent offset, clamped between p0 and target
+    const Vd goal = (target == zero) & (p0 > zero) ? Splat(-c.release_vent_offset_Pa) : target;
+    const Vd pn = goal + (p0 - goal) * ex;
+    const Vd lo = target < p0 ? target : p0, hi = p0 < target ? target : p0;
+    const Vd pc = pn < lo ? lo : (hi < pn ? hi : pn);
+    const Vd p = started ? (emergency ? pe : pc) : before;
+    const Vd independent = Load(p_cyl + i);
+    Store(p_cyl + i, p < independent ? independent : p);
+  }
+  return end;
 }
 
 namespace {

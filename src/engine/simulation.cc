@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "engine/connection_kernel.h"
+#include "engine/exp.h"
 #include "engine/forces.h"
 #include "engine/units.h"
 
@@ -176,7 +177,18 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
     } else {
       // the cylinder pressures one by one (the phases, Eq. (6)), then the brake
       // forces with the resistances four at a time
-      for (std::size_t i = 0; i < n - n % 4; ++i) cylinder_pressure(i);
+      const std::size_t end = n - n % 4;
+      if (ExpVectorised()) {
+        const AirBrakeCurves& ac = m.air_brake.curves;
+        const kernel::BrakeCurveConstants bc{ac.emergency_first_stage_Pa, ac.emergency_first_stage_time_s,
+                                             ac.emergency_first_stage_rate_per_s, kReleaseVentOffset_Pa};
+        for (std::size_t i = 0; i < end;) {
+          i = kernel::CylinderPressuresAvx2(cylinders, i, end, t, bc, GlibcExpTable(), brake_pressure);
+          for (const std::size_t e = std::min(i + 4, end); i < e; ++i) cylinder_pressure(i);
+        }
+      } else {
+        for (std::size_t i = 0; i < end; ++i) cylinder_pressure(i);
+      }
       const kernel::BrakePointers kb{vb.piston_area_m2.data(), vb.rigging_ratio.data(), vb.rigging_efficiency.data(),
                                      vb.shoes.data(),          vb.shoe_a.data(),        vb.shoe_p.data(),
                                      vb.shoe_b.data(),         vb.shoe_c.data(),        vb.shoe_d.data(),

@@ -230,7 +230,9 @@ TEST(ConnectionBatch, TripIsTheSameThroughEitherKernel) {
   }
 }
 
-// The resistance pass with air-brake forces (BrakingVehiclesAvx2), both ways: a train
+// The resistance pass with air-brake forces (BrakingVehiclesAvx2) and the cylinder
+// pressures four at a time (CylinderPressuresAvx2, with the four-lane exp where the
+// processor has FMA), both ways: a train
 // of 15 vehicles (not a multiple of four) with composite and cast-iron shoes and
 // differing riggings, rolling at 60 km/h into a service application, a release, an
 // emergency with the independent brake, and a stop. Every output, to the bit.
