@@ -12,13 +12,15 @@ practice of LTD codes. Rows:
     and the reference (rosenbrock2 at 0.01 kN and 1e-6 m/s, cached in
     build/bench_cache), with the floor: the reference recomputed with every wagon
     1e-6 heavier;
+  - the default's accuracy over an ensemble of models (wagons 1e-7 k heavier), each
+    against its own reference: the medians and the largest errors;
   - the whole trip with the default solver (wall time), against a reference with
     tolerances 16 times tighter replaying its controls, and that reference's floor;
   - sweep throughput with 1 and 2 threads, and the parallel efficiency;
   - a sweep of 8 whole trips on 2 threads, and the time 1,000 would take at its rate;
   - peak resident memory of a 1,000-run and a 10,000-run scalar sweep.
 
-Usage: bench_table.py BUILD_DIR [--runs N] [--segment S] [--quick]
+Usage: bench_table.py BUILD_DIR [--runs N] [--segment S] [--quick] [--ensemble K]
 """
 import argparse
 import os
@@ -106,6 +108,8 @@ def main():
     ap.add_argument("--runs", type=int, default=3, help="repeats for each median (default 3)")
     ap.add_argument("--segment", type=float, default=600.0, help="simulated seconds of the trip segment (default 600)")
     ap.add_argument("--quick", action="store_true", help="skip the whole trip and the 10,000-run memory sweep")
+    ap.add_argument("--ensemble", type=int, default=7,
+                    help="models for the default's accuracy medians (default 7; 1 for the first model alone)")
     a = ap.parse_args()
     hs = os.path.join(a.build, "haulsim")
     cache = os.path.join(a.build, "bench_cache")
@@ -179,6 +183,44 @@ def main():
           " bit; its wall time over the default's, run by run: " +
           ", ".join(f"{sc / w:.3f}" for w, sc in zip(seg_walls[0], seg_walls[2])) +
           f" (median {statistics.median(sc / w for w, sc in zip(seg_walls[0], seg_walls[2])):.3f})")
+
+    # One model's envelope and buff errors are single draws of poorly conditioned
+    # quantities (docs/integration.md): the default again on ENSEMBLE - 1 more models,
+    # the C80 wagons 1e-7 k heavier (k = 1, 2, ...), each against its own reference
+    # (cached like the first, computed two at a time), and the medians over all
+    if a.ensemble > 1:
+        members = [(cases[0][2], ref)]
+        pending, ref_paths, told = [], [], False
+        for k in range(1, a.ensemble):
+            mass = ["--set", f"vehicle_types.C80.mass_t={100.0 * (1.0 + 1e-7 * k)!r}"]
+            path = os.path.join(cache, f"reference_{a.segment:g}s_model{k}_{stamp}.h5")
+            ref_paths.append((path, mass))
+            if not os.path.exists(path):
+                if not told:
+                    print(f"bench: computing the references of {a.ensemble - 1} more models (once)...", file=sys.stderr)
+                    told = True
+                pending.append(subprocess.Popen([hs, "run", TRIP, "-o", path, "-q"] + replay + tight + mass,
+                                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True))
+            if len(pending) == 2 or (pending and k == a.ensemble - 1):
+                for proc in pending:
+                    _out, err = proc.communicate()
+                    if proc.returncode != 0:
+                        sys.exit(f"bench: a model's reference exited {proc.returncode}:\n{err[-2000:]}")
+                pending = []
+        for path, mass in ref_paths:
+            out = os.path.join(tmp, "member.h5")
+            run([hs, "run", TRIP, "-o", out, "-q"] + replay + mass)
+            members.append((Trip(out), Trip(path)))
+        errs = np.array([list(t.errors(r)) + [float(np.sqrt(np.mean(t.envelope_errors(r) ** 2)))]
+                         for t, r in members])
+        med, top = np.median(errs, axis=0), np.max(errs, axis=0)
+        print(f"\ndefault solver over {a.ensemble} models (C80 wagons 1e-7 k heavier, k = 0 to {a.ensemble - 1}), "
+              f"each against its own reference:")
+        for label, v in (("median", med), ("largest", top)):
+            print(f"  {label:8s} peak draft {pct(v[0])}, peak buff {pct(v[1])}, worst envelope {pct(v[2])}, "
+                  f"rms of the envelopes {pct(v[4])}, energy {pct(v[3])}")
+        print("  worst envelope, model by model: " + ", ".join(pct(e[2]) for e in errs) +
+              "; peak buff: " + ", ".join(pct(e[1]) for e in errs))
 
     if not a.quick:
         # the whole trip, recording its controls (a replay is bit-identical to the run),
