@@ -18,6 +18,8 @@ target_compile_definitions(haulsim_engine PUBLIC HAULSIM_VERSION="${PROJECT_VERS
 haulsim_warnings(haulsim_engine)
 # The vectorised connection pass (connection_kernel.h), for x86-64 processors with
 # AVX2, chosen at run time. No FMA contraction: it gives the scalar code's numbers.
+# Its four-lane exp is compiled for FMA too (a target attribute) and runs only on
+# processors with FMA, where it gives glibc's exp to the bit (exp.h, exp.cc).
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   target_sources(haulsim_engine PRIVATE connection_kernel_avx2.cc)
   set_source_files_properties(connection_kernel_avx2.cc PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")

@@ -1,12 +1,14 @@
 // Compiled with -mavx2 -ffp-contract=off (src/engine/CMakeLists.txt): AVX2 selects,
-// no fused multiply-adds, so every lane computes what the scalar code computes.
+// no fused multiply-adds, so every lane computes what the scalar code computes. The
+// exception is the four-lane exp (Exp4) and its callers, compiled for FMA as well:
+// they fuse exactly where glibc's exp does, so every lane computes what glibc's does.
 #include "engine/connection_kernel.h"
 #include "engine/step_loops.h"
 
 #include <cstddef>
 #include <cstdint>
 
-#include <immintrin.h>  // only the FMA and gather intrinsics, which are never out of line
+#include <immintrin.h>  // only the FMA intrinsics, which are never out of line
 
 namespace haulsim::kernel {
 
@@ -127,10 +129,10 @@ void StribeckArgumentsAvx2(const BatchPointers& b, std::size_t begin, std::size_
 namespace {
 
 // exp four lanes at a time, operation for operation glibc's exp (sysdeps/ieee754/
-// dbl-64/e_exp.c, 2018 on) as its FMA code runs it: x = (k + r / (ln 2 / 128)) ln 2 / 128
-// with k the nearest integer to x 128 / ln 2, exp(x) = 2^(k/128) exp(r), 2^(k/128) from
-// the table and exp(r) - 1 by a polynomial of degree 5. The fused multiply-adds are
-// where that code has them. Lanes with |x| < 2^-54 give 1 + x, as glibc returns; those
+// dbl-64/e_exp.c, 2018 on) as its FMA code runs it: x = k ln 2 / 128 + r with k the
+// nearest integer to 128 x / ln 2 (|r| <= ln 2 / 256), exp(x) = 2^(k/128) exp(r),
+// 2^(k/128) from the table and exp(r) - 1 by a polynomial of degree 5. The fused
+// multiply-adds are where that code has them. Lanes with |x| < 2^-54 give 1 + x, as glibc returns; those
 // glibc takes its slow path for (|x| >= 512, infinities, NaN) call exp.
 constexpr double kInvLn2N = 0x1.71547652b82fep+7;  // 128 / ln 2
 constexpr double kNegLn2HiN = -0x1.62e42fefa0000p-8;
@@ -200,14 +202,14 @@ __attribute__((target("avx2,fma"))) std::size_t CylinderPressuresAvx2(const Cyli
     Vm started, emergency;
     const CylinderState* g = cylinders + i;
     const int c0 = g[0].count, c1 = g[1].count, c2 = g[2].count, c3 = g[3].count;
-    bool gathered = (c0 > 0) & (c1 > 0) & (c2 > 0) & (c3 > 0);
-    if (gathered) {
+    bool in_last = (c0 > 0) & (c1 > 0) & (c2 > 0) & (c3 > 0);
+    if (in_last) {
       const BrakePhase &a0 = g[0].phases[c0 - 1], &a1 = g[1].phases[c1 - 1], &a2 = g[2].phases[c2 - 1],
                        &a3 = g[3].phases[c3 - 1];
       t0 = Vd{a0.t0, a1.t0, a2.t0, a3.t0};
       started = Splat(t) >= t0;
-      gathered = All(started);
-      if (gathered) {
+      in_last = All(started);
+      if (in_last) {
         emergency = Vm{a0.emergency, a1.emergency, a2.emergency, a3.emergency} != 0;
         const Vm kept = Vm{a0.has_first_stage_end, a1.has_first_stage_end, a2.has_first_stage_end,
                            a3.has_first_stage_end} != 0;
@@ -218,7 +220,7 @@ __attribute__((target("avx2,fma"))) std::size_t CylinderPressuresAvx2(const Cyli
         stage_end = Vd{a0.first_stage_end_Pa, a1.first_stage_end_Pa, a2.first_stage_end_Pa, a3.first_stage_end_Pa};
       }
     }
-    if (!gathered) {
+    if (!in_last) {
       alignas(32) double lane[7][kLanes];  // t0, p0, target, beta, first-stage end, before, kind
       for (std::size_t k = 0; k < kLanes; ++k) {
         const CylinderState& cyl = cylinders[i + k];
