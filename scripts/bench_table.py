@@ -24,7 +24,6 @@ Usage: bench_table.py BUILD_DIR [--runs N] [--segment S] [--quick] [--ensemble K
 """
 import argparse
 import os
-import resource
 import statistics
 import subprocess
 import sys
@@ -85,6 +84,11 @@ class Trip:
         scale = np.maximum(np.maximum(np.abs(ref.env_max), np.abs(ref.env_min)), 1.0)
         return self.envelope_differences(ref) / scale
 
+    def rms_envelope_error(self, ref):
+        """The rms over all connections of envelope_errors."""
+        e = self.envelope_errors(ref)
+        return float(np.sqrt(np.mean(e ** 2))) if e.size else 0.0
+
     def errors(self, ref):
         """(peak draft, peak buff, worst connection envelope, worst energy term), relative."""
         # relative to the reference's peak (1 kN at least, for a trip without buff)
@@ -96,6 +100,17 @@ class Trip:
         big = max(max(abs(v) for v in ref.energy.values()), 1e3)
         en = max(abs(self.energy[k] - ref.energy[k]) / max(abs(ref.energy[k]), 1e-3 * big) for k in ref.energy)
         return d, b, env, en
+
+
+def model_mass(k):
+    """--set arguments for ensemble model k: the C80 wagons 1e-7 k heavier (none for 0)."""
+    return ["--set", f"vehicle_types.C80.mass_t={100.0 * (1.0 + 1e-7 * k)!r}"] if k else []
+
+
+def reference_path(cache, segment, stamp, k=0):
+    """The cached reference of ensemble model k for a segment and a binary."""
+    model = f"_model{k}" if k else ""
+    return os.path.join(cache, f"reference_{segment:g}s{model}_{stamp}.h5")
 
 
 def pct(x):
@@ -116,7 +131,6 @@ def main():
     os.makedirs(cache, exist_ok=True)
     tmp = tempfile.mkdtemp(prefix="haulsim_bench.")
     seg = f"solver.max_time_s={a.segment:g}"
-    rows = []
 
     # the controls of the default run, replayed by every solver
     controls = os.path.join(tmp, "controls.csv")
@@ -132,7 +146,8 @@ def main():
              "--set", "solver.relative_tolerance=1e-6"]
     refs = {}
     for name, extra in (("reference", []), ("perturbed", ["--set", "vehicle_types.C80.mass_t=100.0001"])):
-        path = os.path.join(cache, f"{name}_{a.segment:g}s_{stamp}.h5")
+        path = (reference_path(cache, a.segment, stamp) if name == "reference" else
+                os.path.join(cache, f"{name}_{a.segment:g}s_{stamp}.h5"))
         if not os.path.exists(path):
             print(f"bench: computing the {name} for {a.segment:g} s (once)...", file=sys.stderr)
             run([hs, "run", TRIP, "-o", path, "-q"] + replay + tight + extra)
@@ -192,8 +207,8 @@ def main():
         members = [(cases[0][2], ref)]
         pending, ref_paths, told = [], [], False
         for k in range(1, a.ensemble):
-            mass = ["--set", f"vehicle_types.C80.mass_t={100.0 * (1.0 + 1e-7 * k)!r}"]
-            path = os.path.join(cache, f"reference_{a.segment:g}s_model{k}_{stamp}.h5")
+            mass = model_mass(k)
+            path = reference_path(cache, a.segment, stamp, k)
             ref_paths.append((path, mass))
             if not os.path.exists(path):
                 if not told:
@@ -211,8 +226,7 @@ def main():
             out = os.path.join(tmp, "member.h5")
             run([hs, "run", TRIP, "-o", out, "-q"] + replay + mass)
             members.append((Trip(out), Trip(path)))
-        errs = np.array([list(t.errors(r)) + [float(np.sqrt(np.mean(t.envelope_errors(r) ** 2)))]
-                         for t, r in members])
+        errs = np.array([list(t.errors(r)) + [t.rms_envelope_error(r)] for t, r in members])
         med, top = np.median(errs, axis=0), np.max(errs, axis=0)
         print(f"\ndefault solver over {a.ensemble} models (C80 wagons 1e-7 k heavier, k = 0 to {a.ensemble - 1}), "
               f"each against its own reference:")

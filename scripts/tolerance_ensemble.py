@@ -24,7 +24,7 @@ import tempfile
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_table import TRIP, Trip, run  # noqa: E402
+from bench_table import TRIP, Trip, model_mass, reference_path, run  # noqa: E402
 
 
 def main():
@@ -53,14 +53,10 @@ def main():
              "--set", "solver.relative_tolerance=1e-6"]
     stamp = int(os.path.getmtime(hs))
 
-    def mass(k):
-        return ["--set", f"vehicle_types.C80.mass_t={100.0 * (1.0 + 1e-7 * k)!r}"] if k else []
-
-    def reference(k):  # the names scripts/bench_table.py gives them
-        name = f"reference_{a.segment:g}s_{stamp}.h5" if k == 0 else f"reference_{a.segment:g}s_model{k}_{stamp}.h5"
-        path = os.path.join(cache, name)
+    def reference(k):  # shared with scripts/bench.sh
+        path = reference_path(cache, a.segment, stamp, k)
         if not os.path.exists(path):  # haulsim writes it whole or not at all
-            subprocess.run([hs, "run", TRIP, "-o", path, "-q"] + replay + tight + mass(k), check=True,
+            subprocess.run([hs, "run", TRIP, "-o", path, "-q"] + replay + tight + model_mass(k), check=True,
                            stdout=subprocess.DEVNULL)
         return Trip(path)
 
@@ -71,14 +67,13 @@ def main():
         def member(job):
             (f, r), k = job
             out = os.path.join(tmp, f"m_{f:g}_{r:g}_{k}.h5")
-            subprocess.run([hs, "run", TRIP, "-o", out, "-q"] + replay + mass(k) +
+            subprocess.run([hs, "run", TRIP, "-o", out, "-q"] + replay + model_mass(k) +
                            ["--set", f"solver.force_tolerance_kN={f!r}", "--set", f"solver.tolerance_mps={r!r}"],
                            check=True, stdout=subprocess.DEVNULL)
             t = Trip(out)
             d, b, env, en = t.errors(refs[k])
-            rms = float(np.sqrt(np.mean(t.envelope_errors(refs[k]) ** 2)))
             os.remove(out)
-            return t.steps, d, b, env, rms, en
+            return t.steps, d, b, env, t.rms_envelope_error(refs[k]), en
 
         print(f"\ncase-study trip, first {a.segment:g} s, recorded controls replayed; {a.models} models (C80 wagons "
               f"1e-7 k heavier), each against its own reference; medians over the models, the largest in brackets\n")
