@@ -3,7 +3,7 @@
 
 Usage:
     check_accuracy.py SCENARIO.toml [--set PATH=VALUE ...] [--haulsim PATH]
-                      [--levels N] [--factor F] [--spread K] [--jobs J] [--keep DIR]
+                      [--levels N] [--factor F] [--spread K] [--models M] [--jobs J] [--keep DIR]
 
 The scenario is run as set (with any --set overrides), recording its controls. Then
 the same controls are replayed at tolerances F, F^2, ... times tighter (every one of
@@ -16,6 +16,13 @@ is also repeated with the wagons 1e-6 heavier: how far that moves it shows wheth
 error is a bias or a draw of the trip's sensitivity at that tolerance. With --spread K
 it is repeated K times (wagons 1e-6 to K x 1e-6 heavier), and the spread of its peaks is
 printed: the band a single run at that tolerance falls in.
+
+One model's envelope and peak errors are single draws of poorly conditioned
+quantities. With --models M the errors are also taken over an ensemble: M - 1 more
+models, every wagon type 1e-7 m heavier for model m = 1 .. M - 1, each with its run
+as set and its own reference (the tightest level), replaying the same controls. The
+medians and the largest errors over the M models are printed, and how far the
+models' references lie from the first one's: the trip's own conditioning.
 
 Printed for every run: its steps and wall time; the peak draft and buff forces; and
 against the reference the errors of those peaks, of the worst connection's force
@@ -45,6 +52,7 @@ import bench_table  # noqa: E402  (Trip and its error measures)
 PROG = "check_accuracy.py"
 TOLERANCES = ("force_tolerance_kN", "tolerance_mps", "relative_tolerance")
 PERTURBATION = 1e-6
+MODEL_PERTURBATION = 1e-7  # between the models of --models
 
 
 class Failure(Exception):
@@ -99,6 +107,9 @@ def main(argv=None):
     ap.add_argument("--spread", type=int, default=1, metavar="K",
                     help="repeat the run as set with the wagons 1e-6, 2e-6, ..., K x 1e-6 heavier and print the "
                          "spread of its peaks (default 1: one such run; 2 or more for the spread)")
+    ap.add_argument("--models", type=int, default=1, metavar="M",
+                    help="errors over M models, every wagon type 1e-7 m heavier for model m, each against its own "
+                         "reference (default 1: the scenario alone)")
     ap.add_argument("--jobs", type=int, default=2, help="runs at once (default 2)")
     ap.add_argument("--keep", metavar="DIR", help="keep the trip files in DIR (created; must not exist)")
     a = ap.parse_args(argv)
@@ -108,6 +119,8 @@ def main(argv=None):
         ap.error(f"--factor {a.factor:g}: allowed: more than 1")
     if not 1 <= a.spread <= 100:
         ap.error(f"--spread {a.spread}: allowed: 1 to 100")
+    if not 1 <= a.models <= 100:
+        ap.error(f"--models {a.models}: allowed: 1 to 100")
     if a.jobs < 1:
         ap.error(f"--jobs {a.jobs}: allowed: 1 or more")
     if not os.path.isfile(a.haulsim):
@@ -142,10 +155,10 @@ def main(argv=None):
         wagon_mass_t = {t: float(m) for t in wagon_types(first)
                         if (m := cfg.get("vehicle_types", {}).get(t, {}).get("mass_t")) is not None}
 
-        def perturbed(k):
-            """Every wagon type k PERTURBATION heavier ([] when the scenario has none)."""
+        def perturbed(k, size=PERTURBATION):
+            """Every wagon type k size heavier ([] when the scenario has none)."""
             return [x for t, m in wagon_mass_t.items()
-                    for x in ("--set", f"vehicle_types.{t}.mass_t={m * (1.0 + k * PERTURBATION):.17g}")]
+                    for x in ("--set", f"vehicle_types.{t}.mass_t={m * (1.0 + k * size):.17g}")]
 
         pert = perturbed(1)
         if pert:
@@ -153,6 +166,10 @@ def main(argv=None):
             jobs.append(("moved", os.path.join(tmp, "moved.h5"), pert))
             for k in range(2, a.spread + 1):
                 jobs.append((f"moved{k}", os.path.join(tmp, f"moved{k}.h5"), perturbed(k)))
+            for k in range(1, a.models):
+                model = perturbed(k, MODEL_PERTURBATION)
+                jobs.append((f"model{k}_ref", os.path.join(tmp, f"model{k}_ref.h5"), tightened(ref_k) + model))
+                jobs.append((f"model{k}", os.path.join(tmp, f"model{k}.h5"), model))
 
         walls = {0: wall0}
         with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as ex:
@@ -166,7 +183,7 @@ def main(argv=None):
             trips[label] = bench_table.Trip(path)
         floor_ok = "floor" in trips and not np.array_equal(masses(os.path.join(tmp, "floor.h5")), masses(first))
         if not floor_ok:
-            for label in [x for x in trips if isinstance(x, str) and x.startswith("moved")]:
+            for label in [x for x in trips if isinstance(x, str) and x.startswith(("moved", "model"))]:
                 trips.pop(label)
         ref = trips[ref_k]
 
@@ -218,6 +235,21 @@ def main(argv=None):
                       f"peak draft {dr.min():.1f} to {dr.max():.1f} kN (median {np.median(dr):.1f}), peak buff "
                       f"{bu.min():.1f} to {bu.max():.1f} kN (median {np.median(bu):.1f}); the widest connection "
                       f"envelope band {band:.1f} kN; reference: {ref.draft / 1e3:.1f} and {ref.buff / 1e3:.1f} kN.")
+            if a.models >= 2:
+                members = [(trips[0], ref)] + [(trips[f"model{k}"], trips[f"model{k}_ref"]) for k in range(1, a.models)]
+                e = np.array([list(t.errors(r)) + [t.rms_envelope_error(r)] for t, r in members])
+                med, top = np.median(e, axis=0), np.max(e, axis=0)
+                print(f"Over {a.models} models (every wagon type 0 to {(a.models - 1) * MODEL_PERTURBATION:g} heavier), "
+                      f"each as set against its own reference, median (largest): peak draft {pct(med[0])} "
+                      f"({pct(top[0])}), peak buff {pct(med[1])} ({pct(top[1])}), worst envelope {pct(med[2])} "
+                      f"({pct(top[2])}), rms of the envelopes {pct(med[4])} ({pct(top[4])}), energy {pct(med[3])} "
+                      f"({pct(top[3])}).")
+                c = np.array([list(trips[f"model{k}_ref"].errors(ref)) + [trips[f"model{k}_ref"].rms_envelope_error(ref)]
+                              for k in range(1, a.models)])
+                print(f"The models' references against the first one's (the trip's own conditioning), from - to: "
+                      f"peak draft {pct(c[:, 0].min())} - {pct(c[:, 0].max())}, peak buff {pct(c[:, 1].min())} - "
+                      f"{pct(c[:, 1].max())}, worst envelope {pct(c[:, 2].min())} - {pct(c[:, 2].max())}, rms of the "
+                      f"envelopes {pct(c[:, 4].min())} - {pct(c[:, 4].max())}.")
             print("Errors at or below the floor are within what the trip itself can tell apart. Where the run as set\n"
                   "moves as far under that change as its error against the reference, its error is largely the\n"
                   "trip's sensitivity at that tolerance (a draw). --spread K shows the band such runs fall in; a\n"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # scripts/check_accuracy.py on the DP emergency stop (55 s): the table of its runs, the
 # errors as printed recomputed from the kept trip files, the floor, the --spread band,
-# and the refusals
+# the --models medians, and the refusals
 # (bad arguments exit 2, a failed run or a scheme without tolerances exit 1, each
 # naming what is wrong).
 # Usage: check_accuracy_test.sh HAULSIM SOURCE_DIR
@@ -79,7 +79,42 @@ if want not in line:
 print(f"ok: the spread line matches the files ({want})")
 PYEOF
 
+# --models: each model as set against its own reference, the medians recomputed here
+"$PY" "$CA" "$SC" --haulsim "$HS" --levels 2 --models 3 --keep "$TMP/models" > "$TMP/mo.txt" 2>&1 \
+  || { bad "--models 3 exited non-zero"; cat "$TMP/mo.txt"; }
+"$PY" - "$TMP/models" "$TMP/mo.txt" << 'PYEOF' || fail=1
+import sys, h5py, numpy as np
+keep, out = sys.argv[1], open(sys.argv[2]).read()
+def summary(n):
+    with h5py.File(f"{keep}/{n}.h5") as f:
+        return (float(f["summary/max_draft_force"][()]), f["train/mass"][:], f["controls/time"][:])
+pairs = [("level0", "level1"), ("model1", "model1_ref"), ("model2", "model2_ref")]
+errs = []
+for run, ref in pairs:
+    r, f = summary(run), summary(ref)
+    errs.append(100 * abs(r[0] - f[0]) / f[0])
+    if not np.array_equal(r[1], f[1]):
+        print(f"FAIL: {run} and its reference {ref} have different masses"); sys.exit(1)
+    if not np.array_equal(r[2], summary("level0")[2]):
+        print(f"FAIL: {run} did not replay the first run's controls"); sys.exit(1)
+m0, m1, m2 = (summary(n)[1] for n in ("level0", "model1", "model2"))
+if not (np.all(m1 >= m0) and np.any(m1 > m0) and np.all(m2 >= m1) and np.any(m2 > m1)):
+    print("FAIL: the models are not heavier one after the other"); sys.exit(1)
+line = next((l for l in out.splitlines() if l.startswith("Over 3 models")), None)
+if line is None:
+    print("FAIL: no line over 3 models:\n" + out); sys.exit(1)
+want = f"peak draft {np.median(errs):.3f} % ({max(errs):.3f} %)"
+if want not in line:
+    print(f"FAIL: '{want}' not in: {line}"); sys.exit(1)
+if not any(l.startswith("The models' references against the first one's") for l in out.splitlines()):
+    print("FAIL: no line on the models' references"); sys.exit(1)
+print(f"ok: the models' line matches the files ({want})")
+PYEOF
+
 # refusals
+"$PY" "$CA" "$SC" --haulsim "$HS" --models 0 > /dev/null 2> "$TMP/e6.txt"; rc=$?
+[ $rc -eq 2 ] && grep -q -- "--models 0" "$TMP/e6.txt" && pass "--models 0 refused (exit 2)" \
+  || { bad "--models 0: exit $rc"; cat "$TMP/e6.txt"; }
 "$PY" "$CA" "$SC" --haulsim "$HS" --levels 1 > /dev/null 2> "$TMP/e1.txt"; rc=$?
 [ $rc -eq 2 ] && grep -q -- "--levels 1" "$TMP/e1.txt" && pass "--levels 1 refused (exit 2)" \
   || { bad "--levels 1: exit $rc"; cat "$TMP/e1.txt"; }
