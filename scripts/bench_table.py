@@ -17,7 +17,8 @@ practice of LTD codes. Rows:
   - the whole trip with the default solver (wall time), against a reference with
     tolerances 16 times tighter replaying its controls, and that reference's floor;
   - sweep throughput with 1 and 2 threads, and the parallel efficiency;
-  - a sweep of 8 whole trips on 2 threads, and the time 1,000 would take at its rate;
+  - a sweep of 8 whole trips on 2 threads, and the time 1,000 would take at its rate,
+    with the default tolerances and with 2 kN and 4e-4 m/s;
   - peak resident memory of a 1,000-run and a 10,000-run scalar sweep.
 
 Usage: bench_table.py BUILD_DIR [--runs N] [--segment S] [--quick] [--ensemble K]
@@ -303,10 +304,22 @@ def main():
             f.write(f'scenario = "{TRIP}"\nseed = 1\ndesign = "lhs"\nsamples = {n_trips}\n'
                     'outputs = ["max_buff_force", "max_draft_force", "kinetic", "balance_residual"]\n'
                     '[[parameter]]\npath = "draft_gears.MT2.slack_mm"\nmin = 8.8\nmax = 10.8\n')
-        w, _p = run([hs, "sweep", whole_study, "-o", os.path.join(tmp, "whole_sweep.h5"), "-q", "--overwrite",
-                     "--threads", "2"])
+        # and the same sweep with the looser tolerances docs/integration.md offers for
+        # whole-trip sweeps that read peaks and energy (not the default), alternating
+        loose = ["--set", 'set=["solver.force_tolerance_kN=2", "solver.tolerance_mps=4e-4"]']
+        walls = {"default": [], "loose": []}
+        for _ in range(2):
+            for name, extra in (("default", []), ("loose", loose)):
+                w, _p = run([hs, "sweep", whole_study, "-o", os.path.join(tmp, "whole_sweep.h5"), "-q", "--overwrite",
+                             "--threads", "2"] + extra)
+                walls[name].append(w)
+        w, wl = min(walls["default"]), min(walls["loose"])
         print(f"\nsweep of {n_trips} whole case-study trips (MT2 slack 8.8 to 10.8 mm), 2 threads, scalar outputs: "
               f"{w:.1f} s wall, {w / n_trips:.2f} s per trip; 1,000 trips at that rate: {1000 * w / n_trips / 60:.0f} min")
+        print(f"  the same at 2 kN and 4e-4 m/s (not the default; docs/integration.md): {wl:.1f} s wall, "
+              f"{wl / w:.2f} of the default's; 1,000 trips at that rate: {1000 * wl / n_trips / 60:.0f} min "
+              f"(the faster of two alternating runs each: " + ", ".join(f"{x:.1f}" for x in walls["default"]) +
+              " s and " + ", ".join(f"{x:.1f}" for x in walls["loose"]) + " s)")
 
     # peak memory of scalar sweeps
     mem = {}
