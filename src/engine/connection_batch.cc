@@ -118,18 +118,19 @@ void EvaluateConnectionBatch(const ConnectionBatch& b, const ConnectionConstants
     return;
   }
   // exp(-|v| / v_s) of Friction(), on the side each connection loads, where it is
-  // out of its slack (the pass masks the others): the exponents four at a time, then
-  // exp on the connections out of their slack only, a chunk at a time. Only for the
-  // connections the pass takes, [0, n - n % 4): the rest go one by one below.
+  // out of its slack (the pass masks the others): exponents and exp four at a time
+  // where exp is (ExpVectorised), else the exponents four at a time and exp on the
+  // connections out of their slack only, a chunk at a time. Only for the connections
+  // the pass takes, [0, n - n % 4): the rest go one by one below.
   std::size_t done = 0;
 #if defined(HAULSIM_AVX2_KERNEL)
   const kernel::BatchPointers bp = KernelPointers(b);
   const std::size_t n_pass = n - n % 4;
-  constexpr std::size_t kChunk = 256;  // a multiple of 4
-  unsigned engaged[kChunk];
   if (ExpVectorised()) {
     kernel::StribeckExpAvx2(bp, 0, n_pass, delta, delta_dot, GlibcExpTable(), ex);
   } else {
+    constexpr std::size_t kChunk = 256;  // a multiple of 4
+    unsigned engaged[kChunk];
     for (std::size_t begin = 0; begin < n_pass; begin += kChunk) {
       std::size_t m = 0;
       kernel::StribeckArgumentsAvx2(bp, begin, std::min(n_pass, begin + kChunk), delta, delta_dot, ex, engaged, &m);

@@ -25,10 +25,6 @@ inline double Exp(double x) {
 #endif
 }
 
-}  // namespace haulsim
-
-namespace haulsim {
-
 // glibc's table for exp, computed afresh (exp.cc): 256 entries, for the four-lane exp.
 const std::uint64_t* GlibcExpTable();
 

@@ -175,8 +175,9 @@ void EvaluateForces(const TrainModel& m, const TrainState& s, const double* x, c
     if (!braking) {
       done = kernel::VehiclesAvx2(kp, n, v, drive_N, curving, stuck, hold_N, force, accel, pw_p, pw_c);
     } else {
-      // the cylinder pressures one by one (the phases, Eq. (6)), then the brake
-      // forces with the resistances four at a time
+      // the cylinder pressures (the phases, Eq. (6)): four at a time where exp is
+      // (ExpVectorised), else one by one; then the brake forces with the resistances
+      // four at a time
       const std::size_t end = n - n % 4;
       if (ExpVectorised()) {
         const AirBrakeCurves& ac = m.air_brake.curves;
