@@ -103,6 +103,20 @@ class Trip:
         return d, b, env, en
 
 
+# the segment's reference: tolerances 100 times tighter than the default
+REFERENCE_TOLERANCES = ["--set", "solver.force_tolerance_kN=0.01", "--set", "solver.tolerance_mps=1e-6",
+                        "--set", "solver.relative_tolerance=1e-6"]
+
+
+def replayed_segment(hs, tmp, segment):
+    """Runs the first SEGMENT seconds of the trip with the default solver, recording its
+    controls in TMP, and returns the arguments that replay them over the segment."""
+    seg = f"solver.max_time_s={segment:g}"
+    controls = os.path.join(tmp, "controls.csv")
+    run([hs, "run", TRIP, "-o", os.path.join(tmp, "rec.h5"), "-q", "--set", seg, "--record-controls", controls])
+    return ["--set", "driving.mode=schedule", "--set", f'driving.schedule_file="{controls}"', "--set", seg]
+
+
 def model_mass(k):
     """--set arguments for ensemble model k: the C80 wagons 1e-7 k heavier (none for 0)."""
     return ["--set", f"vehicle_types.C80.mass_t={100.0 * (1.0 + 1e-7 * k)!r}"] if k else []
@@ -131,20 +145,16 @@ def main():
     cache = os.path.join(a.build, "bench_cache")
     os.makedirs(cache, exist_ok=True)
     tmp = tempfile.mkdtemp(prefix="haulsim_bench.")
-    seg = f"solver.max_time_s={a.segment:g}"
 
     # the controls of the default run, replayed by every solver
-    controls = os.path.join(tmp, "controls.csv")
-    run([hs, "run", TRIP, "-o", os.path.join(tmp, "rec.h5"), "-q", "--set", seg, "--record-controls", controls])
-    replay = ["--set", "driving.mode=schedule", "--set", f'driving.schedule_file="{controls}"', "--set", seg]
+    replay = replayed_segment(hs, tmp, a.segment)
 
     # reference: tolerances 100 times tighter than the default (cached by segment
     # length and binary time); and the same with every wagon 1e-6 heavier (100 g in
     # 100 t), whose difference from the reference is the floor below which no
     # solver's error means anything: the conditioning of the trip itself
     stamp = int(os.path.getmtime(hs))
-    tight = ["--set", "solver.force_tolerance_kN=0.01", "--set", "solver.tolerance_mps=1e-6",
-             "--set", "solver.relative_tolerance=1e-6"]
+    tight = REFERENCE_TOLERANCES
     refs = {}
     for name, extra in (("reference", []), ("perturbed", ["--set", "vehicle_types.C80.mass_t=100.0001"])):
         path = (reference_path(cache, a.segment, stamp) if name == "reference" else

@@ -24,7 +24,8 @@ import tempfile
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_table import TRIP, Trip, model_mass, reference_path, run  # noqa: E402
+from bench_table import (REFERENCE_TOLERANCES, TRIP, Trip, model_mass, reference_path,  # noqa: E402
+                         replayed_segment)
 
 
 def main():
@@ -45,12 +46,8 @@ def main():
     cache = os.path.join(a.build, "bench_cache")
     os.makedirs(cache, exist_ok=True)
     tmp = tempfile.mkdtemp(prefix="haulsim_tolerance.")
-    seg = f"solver.max_time_s={a.segment:g}"
-    controls = os.path.join(tmp, "controls.csv")
-    run([hs, "run", TRIP, "-o", os.path.join(tmp, "rec.h5"), "-q", "--set", seg, "--record-controls", controls])
-    replay = ["--set", "driving.mode=schedule", "--set", f'driving.schedule_file="{controls}"', "--set", seg]
-    tight = ["--set", "solver.force_tolerance_kN=0.01", "--set", "solver.tolerance_mps=1e-6",
-             "--set", "solver.relative_tolerance=1e-6"]
+    replay = replayed_segment(hs, tmp, a.segment)
+    tight = REFERENCE_TOLERANCES
     stamp = int(os.path.getmtime(hs))
 
     def reference(k):  # shared with scripts/bench.sh
