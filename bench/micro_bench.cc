@@ -7,10 +7,12 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "engine/draft_gear.h"
 #include "engine/simulation.h"
@@ -120,6 +122,32 @@ void BM_Step112(benchmark::State& state) {
   state.counters["ns_per_vehicle"] = PerVehicle(n);
 }
 BENCHMARK(BM_Step112);
+
+// Measures the linear algebra of one rosenbrock2 try of the 112-vehicle train at h = 5 ms:
+// the tridiagonal factorisation (chain::Factor) and its two solves (chain::Solve), with the
+// Jacobian of the running state.
+void BM_ChainSolve112(benchmark::State& state) {
+  const haulsim::TrainModel& m = CaseModel();
+  const haulsim::TrainState s = RunningState(m);
+  haulsim::Workspace ws(m);
+  haulsim::EvaluateForces(m, s, s.x.data(), s.v.data(), s.t_s, ws, true);
+  const std::size_t n = m.n_vehicles();
+  const double gh = (1.0 + 1.0 / std::sqrt(2.0)) * 0.005;
+  std::vector<double> r(n), x(n);
+  for (auto _ : state) {
+    haulsim::chain::Factor(n, m.inertia_kg.data(), ws.C_Ns_per_m.data(), ws.K_N_per_m.data(), s.stuck.data(), gh,
+                           ws.tri);
+    for (int stage = 0; stage < 2; ++stage) {
+      std::copy(ws.force_N.begin(), ws.force_N.end(), r.begin());
+      haulsim::chain::Solve(n, ws.tri, r.data(), x.data());
+      benchmark::DoNotOptimize(x.data());
+    }
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(n));
+  state.counters["ns_per_vehicle"] = PerVehicle(n);
+}
+BENCHMARK(BM_ChainSolve112);
 
 void ModelBuild(benchmark::State& state, const std::string& study) {
   const haulsim::sweep::RunPlan plan = haulsim::sweep::MakePlan(haulsim::io::LoadStudy(study));

@@ -10,6 +10,7 @@ add_library(haulsim_engine
   train_model.cc
   simulation.cc
   integrator.cc
+  chain_solver.cc
   air_brake.cc
   exp.cc)
 add_library(haulsim::engine ALIAS haulsim_engine)

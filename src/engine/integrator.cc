@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/chain_solver.h"
 #include "engine/connection_kernel.h"
 #include "engine/simulation.h"
 
@@ -29,95 +30,6 @@ void Accumulate(WorkIntegrals& w, const PowerTerms& p, double f) {
   w.gear += f * p.gear;
   w.gear_loading += f * p.gear_loading;
   w.gear_unloading += f * (p.gear - p.gear_loading);
-}
-
-// Factors W' = M - g h C - g^2 h^2 K (tridiagonal, symmetric, diagonally dominant:
-// M > 0 and the connection terms e >= 0) once per step. Row i reads
-//   a_i kv_{i-1} + b_i kv_i + c_i kv_{i+1} = r_i,  a_i = -e_{i-1}, c_i = -e_i,
-//   b_i = M_i + e_{i-1} + e_i.
-// The elimination runs from both ends at once and meets in the middle row ("burn at
-// both ends"): two independent recurrences, so the division of one row overlaps
-// with the other's instead of each row waiting for the one before. Rows above the
-// middle eliminate a_i (Thomas): tri_b holds 1/pivot, tri_a a_i/pivot, tri_cp
-// c_i/pivot; rows below eliminate c_i: tri_b holds 1/pivot, tri_a c_i/pivot and
-// tri_cp a_i/pivot; the middle row holds 1/pivot, a_m and c_m. Rows of vehicles held
-// by starting resistance are pinned to kv = 0 (reciprocal pivot and multipliers 0).
-void FactorChain(const TrainModel& m, const TrainState& s, Workspace& ws, double gh) {
-  const std::size_t n = m.n_vehicles();
-  double* fa = ws.tri_a.data();
-  double* ib = ws.tri_b.data();
-  double* bc = ws.tri_cp.data();
-  const double* M = m.inertia_kg.data();
-  const double* C = ws.C_Ns_per_m.data();
-  const double* K = ws.K_N_per_m.data();
-  const std::uint8_t* stuck = s.stuck.data();
-  auto e = [&](std::size_t j) { return gh * C[j] + gh * gh * K[j]; };  // connection j, j + 1
-  const std::size_t mid = n / 2, n_top = mid, n_bottom = n - 1 - mid;
-  // One row of either sweep. e_left = e_{i-1} and e_right = e_i couple it to its
-  // neighbours; the near one leads to the rows already eliminated (left from the
-  // top, right from the bottom). carry is the previous row's back-substitution
-  // coefficient on entry and this row's on return.
-  auto eliminate = [&](std::size_t i, double e_left, double e_right, bool from_top, double& carry) {
-    if (stuck[i]) {
-      ib[i] = fa[i] = bc[i] = carry = 0.0;
-      return;
-    }
-    const double e_near = from_top ? e_left : e_right, e_far = from_top ? e_right : e_left;
-    const double inv = 1.0 / (M[i] + e_left + e_right + e_near * carry);
-    ib[i] = inv;
-    fa[i] = -e_near * inv;
-    bc[i] = carry = -e_far * inv;
-  };
-  double cp_prev = 0.0, ap_next = 0.0, e_up = 0.0, e_down = 0.0;
-  auto top = [&](std::size_t k) {  // row k from the top; e_up = e_{k-1}
-    const double e_k = e(k);
-    eliminate(k, e_up, e_k, true, cp_prev);
-    e_up = e_k;
-  };
-  auto bottom = [&](std::size_t k) {  // row j = n - 1 - k from the bottom; e_down = e_j
-    const std::size_t j = n - 1 - k;
-    const double e_jm1 = e(j - 1);
-    eliminate(j, e_jm1, e_down, false, ap_next);
-    e_down = e_jm1;
-  };
-  // n_top is n_bottom or n_bottom + 1
-  for (std::size_t k = 0; k < n_bottom; ++k) {
-    top(k);
-    bottom(k);
-  }
-  if (n_top > n_bottom) top(n_bottom);
-  // the middle row: e_up = e_{mid-1}, e_down = e_mid (0 at the ends of the train)
-  const double a_m = mid > 0 ? -e_up : 0.0, c_m = mid + 1 < n ? -e_down : 0.0;
-  ib[mid] = stuck[mid] ? 0.0 : 1.0 / (M[mid] - a_m - c_m - a_m * cp_prev - c_m * ap_next);
-  fa[mid] = a_m;
-  bc[mid] = c_m;
-}
-
-// Solves W' kv = rhs with the factors of FactorChain; ws.tri_r holds rhs on entry.
-void SolveChain(const TrainModel& m, Workspace& ws, double* kv) {
-  const std::size_t n = m.n_vehicles();
-  const double* fa = ws.tri_a.data();
-  const double* ib = ws.tri_b.data();
-  const double* bc = ws.tri_cp.data();
-  double* r = ws.tri_r.data();
-  // n_top is n_bottom or n_bottom + 1 (FactorChain)
-  const std::size_t mid = n / 2, n_top = mid, n_bottom = n - 1 - mid;
-  double y = 0.0, z = 0.0;  // eliminated right-hand sides of the rows before
-  for (std::size_t k = 0; k < n_bottom; ++k) {
-    const std::size_t j = n - 1 - k;
-    y = r[k] = r[k] * ib[k] - fa[k] * y;
-    z = r[j] = r[j] * ib[j] - fa[j] * z;
-  }
-  if (n_top > n_bottom) y = r[n_bottom] = r[n_bottom] * ib[n_bottom] - fa[n_bottom] * y;
-  const double x_mid = (r[mid] - fa[mid] * y - bc[mid] * z) * ib[mid];
-  kv[mid] = x_mid;
-  double up = x_mid, down = x_mid;
-  if (n_top > n_bottom) up = kv[n_bottom] = r[n_bottom] - bc[n_bottom] * up;
-  for (std::size_t k = n_bottom; k-- > 0;) {
-    const std::size_t j = n - 1 - k;
-    up = kv[k] = r[k] - bc[k] * up;
-    down = kv[j] = r[j] - bc[j] * down;
-  }
 }
 
 // rhs_i = F_i - 2 M_i k1v_i (stage 2) + g h (K rx)_i (step_loops.h)
@@ -137,9 +49,9 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   // the element-wise loops (step_loops.h) four at a time where the processor has AVX2
   const bool avx2 = ConnectionKernelVectorised();
   const kernel::LoopTable& loops = Loops();
-  FactorChain(m, s, ws, gh);
+  chain::Factor(n, m.inertia_kg.data(), ws.C_Ns_per_m.data(), ws.K_N_per_m.data(), s.stuck.data(), gh, ws.tri);
   ChainRhs(m, ws, loops, s.v.data(), nullptr, gh);
-  SolveChain(m, ws, ws.k1v.data());
+  chain::Solve(n, ws.tri, ws.tri_r.data(), ws.k1v.data());
   double* k1x = ws.k1x.data();
   double* k1v = ws.k1v.data();
   double* k2x = ws.k2x.data();
@@ -152,7 +64,7 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   const PowerTerms p2 = ws.power;
   loops.stage2_rx(n, v1, k1x, k2x);  // rx of stage 2
   ChainRhs(m, ws, loops, k2x, k1v, gh);
-  SolveChain(m, ws, k2v);
+  chain::Solve(n, ws.tri, ws.tri_r.data(), k2v);
   // Local error estimate against the embedded first-order solution y_n + h k1:
   // e = h (k1 + k2) / 2. It is held within tolerance on every velocity, on every
   // connection's rate d(delta)/dt (absolutely: tolerance_mps) and, in the units

@@ -36,8 +36,9 @@ Workspace::Workspace(const TrainModel& m) { Resize(m); }
 void Workspace::Resize(const TrainModel& m) {
   const std::size_t n = m.n_vehicles(), c = m.n_connections();
   for (auto* a : {&force_N, &accel_mps2, &drive_N, &hold_N, &brake_pressure_Pa, &curving_ratio, &propulsion_W, &curving_W, &air_brake_W, &x1, &v1, &k1x, &k1v, &k2x, &k2v, &k3x, &k3v,
-                  &force_start_N, &tri_a, &tri_b, &tri_r, &tri_cp, &chain_terms})
+                  &force_start_N, &tri_r, &chain_terms})
     a->assign(n, 0.0);
+  tri.Resize(n);
   for (auto* a : {&delta_m, &delta_rate_mps, &coupler_N, &K_N_per_m, &C_Ns_per_m, &friction_decay, &error_flags}) a->assign(c, 0.0);
   // route hints index the previous model's route: a stale one must not carry over
   route_hint.assign(n, 0);

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/chain_solver.h"
 #include "engine/controls.h"
 #include "engine/driver.h"
 #include "engine/energy.h"
@@ -71,8 +72,9 @@ struct Workspace {
   // K_N_per_m and C_Ns_per_m are only written by evaluations with the Jacobian)
   std::vector<double> force_start_N;
   PowerTerms power_start;
-  // tridiagonal system
-  std::vector<double> tri_a, tri_b, tri_r, tri_cp;
+  // the tridiagonal system (chain_solver.h): its factors and right-hand side
+  chain::Factors tri;
+  std::vector<double> tri_r;
   std::vector<double> chain_terms;  // scratch: the coupler terms of the system's right-hand side
 };
 

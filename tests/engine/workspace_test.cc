@@ -125,7 +125,7 @@ TEST(Workspace, ResizeFitsTheModelAndClearsRouteHints) {
   EXPECT_TRUE(moved_hint);  // the first trip left hints behind
   ws.Resize(small);
   EXPECT_EQ(ws.force_N.size(), small.n_vehicles());
-  EXPECT_EQ(ws.tri_cp.size(), small.n_vehicles());
+  EXPECT_EQ(ws.tri.back.size(), small.n_vehicles());
   EXPECT_EQ(ws.coupler_N.size(), small.n_connections());
   EXPECT_EQ(ws.route_hint, std::vector<std::size_t>(small.n_vehicles(), 0));
 }
