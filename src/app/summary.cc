@@ -80,9 +80,11 @@ void PrintTripSummary(std::ostream& os, const TrainModel& m, const TripResult& r
                 big > 0.0 ? std::abs(e.balance_residual) / big : 0.0);
   os << line;
   const double vsteps = static_cast<double>(s.steps) * static_cast<double>(m.n_vehicles());
-  std::snprintf(line, sizeof line, "  solver: %s, step %.4g s, %lld steps, %.3f s wall, %.3g vehicle-steps/s\n",
-                SchemeName(m.solver.scheme), m.solver.step_s, static_cast<long long>(s.steps), wall_s,
-                wall_s > 0.0 ? vsteps / wall_s : 0.0);
+  const bool filtered = m.solver.scheme == IntegrationScheme::kRosenbrock2 && m.solver.adaptive &&
+                        m.solver.error_estimate == ErrorEstimate::kFiltered;
+  std::snprintf(line, sizeof line, "  solver: %s%s, step %.4g s, %lld steps, %.3f s wall, %.3g vehicle-steps/s\n",
+                SchemeName(m.solver.scheme), filtered ? " (filtered error estimate)" : "", m.solver.step_s,
+                static_cast<long long>(s.steps), wall_s, wall_s > 0.0 ? vsteps / wall_s : 0.0);
   os << line;
   if (s.steps > 0 && s.steps_bounded_by_event + s.steps_bounded_by_max_step + s.steps_bounded_by_velocity +
                              s.steps_bounded_by_force + s.steps_bounded_by_rate > 0) {

@@ -39,7 +39,7 @@ void Factor(std::size_t n, const double* M, const double* C, const double* K, co
             Factors& f);
 
 // Solves W' x = r with f; r is overwritten (it holds the eliminated right-hand side
-// on return).
+// on return), and x may be r.
 void Solve(std::size_t n, const Factors& f, double* r, double* x);
 
 }  // namespace haulsim::chain

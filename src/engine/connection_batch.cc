@@ -93,7 +93,7 @@ void UseScalarConnectionKernels(bool scalar_only) { g_scalar_only.store(scalar_o
 namespace kernel {
 const LoopTable kBaselineLoops = {&step_loops::AtRest,   &step_loops::Differences,
                                   &step_loops::Stage1,   &step_loops::Stage2Rx,  &step_loops::ChainRhs,
-                                  &step_loops::Update,   &step_loops::Turns,     &step_loops::Envelopes,
+                                  &step_loops::Errors,   &step_loops::FilterRhs, &step_loops::Update,   &step_loops::Turns,     &step_loops::Envelopes,
                                   &step_loops::AccelerationEnvelopes};
 }  // namespace kernel
 

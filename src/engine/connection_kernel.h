@@ -67,13 +67,15 @@ std::size_t CylinderPressuresAvx2(const CylinderState* cylinders, std::size_t be
 
 // The connection part of rosenbrock2's local error estimate (StepRos2 in
 // integrator.cc) over connections [0, nc - nc % 4): the largest force error over
-// tolerance and rate error over tolerance, folded into *err_f and *err_r. Lanes that
+// tolerance (from the errors ex, ev) and rate error over tolerance (from ev_rate),
+// folded into *err_f and *err_r. Lanes that
 // need the scalar code (a connection that reached another region in the step, whose
 // stiffness bound is computed there, and look-up-table gears) are flagged nonzero in
 // `again`, and counted in *n_again (look-up-table lanes add nothing here). Max is exact in any order, so the
 // result is the scalar loop's. Returns the count done.
 std::size_t ConnectionErrorsAvx2(const BatchPointers& b, std::size_t nc, const double* x_start, const double* x,
-                                 const double* spacing, const double* ex, const double* ev, const double* K,
+                                 const double* spacing, const double* ex, const double* ev, const double* ev_rate,
+                                 const double* K,
                                  const double* C, double inv_tol_f, double tol_v, double* again,
                                  std::size_t* n_again, double* err_f, double* err_r);
 
@@ -140,9 +142,13 @@ struct LoopTable {
   void (*stage2_rx)(std::size_t n, const double* v1, const double* k1x, double* k2x);
   void (*chain_rhs)(std::size_t n, double gh, const double* F, const double* M, const double* K, const double* rx,
                     const double* k1v, double* f, double* r);
-  double (*update)(std::size_t n, double h, double gh, double tol_v, double rel, const double* k1x,
-                   const double* k1v, double* k2x, const double* k2v, double* ex, double* ev, double* ratio,
-                   double* x_start, double* x, double* v);
+  void (*errors)(std::size_t n, double h, double gh, const double* k1x, const double* k1v, double* k2x,
+                 const double* k2v, double* ex, double* ev);
+  void (*filter_rhs)(std::size_t n, double gh, const double* M, const double* K, const double* ex, const double* ev,
+                     double* f, double* r);
+  double (*update)(std::size_t n, double h, double gh_filter, double tol_v, double rel, const double* k1x,
+                   const double* k1v, const double* k2x, const double* k2v, double* ex, const double* ev,
+                   double* ratio, double* x_start, double* x, double* v);
   void (*turns)(std::size_t nc, const double* v_prev, const double* rate, double* flags);
   void (*envelopes)(std::size_t nc, const double* force, const double* defl, double* f_hi, double* f_lo,
                     double* d_hi, double* d_lo, double* f_prev, double* hi, double* lo);

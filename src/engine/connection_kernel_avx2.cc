@@ -290,7 +290,8 @@ inline Vd Max(Vd a, Vd b) { return a < b ? b : a; }  // std::max(a, b) lane by l
 }  // namespace
 
 std::size_t ConnectionErrorsAvx2(const BatchPointers& b, std::size_t nc, const double* x_start, const double* x,
-                                 const double* spacing, const double* ex, const double* ev, const double* K_in,
+                                 const double* spacing, const double* ex, const double* ev,
+                                 const double* ev_rate, const double* K_in,
                                  const double* C, double inv_tol_f, double tol_v, double* again,
                                  std::size_t* n_again, double* err_f, double* err_r) {
   const Vd zero = Splat(0.0);
@@ -311,13 +312,15 @@ std::size_t ConnectionErrorsAvx2(const BatchPointers& b, std::size_t nc, const d
     K = table ? zero : K;
     const Vd dev_raw = Load(ev + i) - Load(ev + j);
     const Vd dev = (Vd)((Vm)dev_raw & INT64_MAX);
+    const Vd dr_raw = Load(ev_rate + i) - Load(ev_rate + j);
+    const Vd drate = (Vd)((Vm)dr_raw & INT64_MAX);
     const Vd dx = Load(ex + i) - Load(ex + j);
     const Vd ef = K * (Vd)((Vm)dx & INT64_MAX) + Load(C + j) * dev;
     // the largest errors first, over tolerance after the loop: a product with, or a
     // quotient by, a positive number is monotone in IEEE arithmetic, so the largest
     // of the quotients is the quotient of the largest
     f_max = Max(f_max, table ? zero : ef);
-    r_max = Max(r_max, dev);
+    r_max = Max(r_max, drate);
     const Vm redo = reached | table;
     Store(again + j, redo ? Splat(1.0) : zero);
     flagged += redo;
@@ -439,7 +442,7 @@ std::size_t TrackAvx2(const TrackPointers& r, std::size_t begin, std::size_t end
 
 const LoopTable kAvx2Loops = {&step_loops::AtRest,   &step_loops::Differences,
                               &step_loops::Stage1,   &step_loops::Stage2Rx,  &step_loops::ChainRhs,
-                              &step_loops::Update,   &step_loops::Turns,     &step_loops::Envelopes,
+                              &step_loops::Errors,   &step_loops::FilterRhs, &step_loops::Update,   &step_loops::Turns,     &step_loops::Envelopes,
                               &step_loops::AccelerationEnvelopes};
 
 bool AnyOutOfBoundsAvx2(const double* x, const double* v, const double* accel, std::size_t n, double a_lim,

@@ -74,6 +74,13 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   // out of its slack onto the preload ramp, or goes solid) is weighted with the
   // stiffness bound of the region it reaches, and one inside its slack with that of
   // the engagement ahead, so slack run-in is resolved.
+  // With solver.error_estimate = "filtered", the velocity and force criteria read
+  // W^-1 e instead: one more solve with the step's factors, W' ev = M ev + g h (K ex),
+  // then ex += g h ev. The filter keeps the error of the slow components and damps
+  // that of a stiff one by about 1 / (1 + gamma h |lambda|), as the L-stable scheme
+  // damps the component itself (the friction band's damping above all). The rate
+  // criterion keeps e: the rates set the slack gaps, and filtered it let the gaps
+  // drift (the run-in case of tests/validation/convergence_test.cc).
   const SolverOptions& o = m.solver;
   const double tol_v = o.tolerance_mps, inv_tol_f = 1.0 / o.force_tolerance_N;
   // the vehicles: errors e = (ex, ev), the new state, and each velocity's error;
@@ -82,8 +89,18 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   double* ev = ws.k3v.data();
   double* x_start = x1;
   double* ratio = v1;  // and v1 each velocity's error over its tolerance
-  const double err_v = loops.update(n, h, gh, tol_v, o.relative_tolerance, k1x, k1v, k2x, k2v, ex, ev, ratio,
-                                    x_start, s.x.data(), s.v.data());
+  loops.errors(n, h, gh, k1x, k1v, k2x, k2v, ex, ev);
+  const double* ev_rate = ev;  // the rate criterion's: e, always
+  double gh_filter = 0.0;
+  if (o.error_estimate == ErrorEstimate::kFiltered) {
+    double* filtered = ws.tri_r.data();
+    loops.filter_rhs(n, gh, m.inertia_kg.data(), ws.K_N_per_m.data(), ex, ev, ws.chain_terms.data(), filtered);
+    chain::Solve(n, ws.tri, filtered, filtered);
+    ev = filtered;
+    gh_filter = gh;
+  }
+  const double err_v = loops.update(n, h, gh_filter, tol_v, o.relative_tolerance, k1x, k1v, k2x, k2v, ex, ev,
+                                    ratio, x_start, s.x.data(), s.v.data());
   double err_f = 0.0, err_r = 0.0;
   // the connections
   const double* x = s.x.data();
@@ -105,7 +122,7 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
     const double ef = K * std::abs(ex[i] - ex[j]) + ws.C_Ns_per_m[j] * dev;
     // the connection's rate, absolutely: it sets the slack gaps and impact speeds
     err_f = std::max(err_f, ef * inv_tol_f);
-    err_r = std::max(err_r, dev / tol_v);
+    err_r = std::max(err_r, std::abs(ev_rate[i] - ev_rate[j]) / tol_v);
   };
   const std::size_t nc = n - 1;
   std::size_t done = 0;
@@ -117,7 +134,7 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
     double* again = ws.error_flags.data();
     std::size_t n_again = 0;
     done = kernel::ConnectionErrorsAvx2(KernelPointers(m.connection_batch), nc, x_start, x, m.spacing_m.data(), ex,
-                                        ev, ws.K_N_per_m.data(), ws.C_Ns_per_m.data(), inv_tol_f, tol_v, again,
+                                        ev, ev_rate, ws.K_N_per_m.data(), ws.C_Ns_per_m.data(), inv_tol_f, tol_v, again,
                                         &n_again, &err_f, &err_r);
     for (std::size_t j = 0; j < done && n_again > 0; ++j)
       if (again[j] != 0.0) connection(j);

@@ -70,17 +70,45 @@ inline void ChainRhs(std::size_t n, double gh, const double* __restrict F, const
   r[n - 1] += f[n - 2];
 }
 
-// The new state and the vehicles' errors against the embedded first-order solution:
-// k2x += g h k2v, e = h (k1 + k2) / 2, each velocity's error over its tolerance,
-// the start positions kept, y += h (1.5 k1 + 0.5 k2). Returns the largest ratio.
-inline double Update(std::size_t n, double h, double gh, double tol_v, double rel, const double* __restrict k1x,
-                     const double* __restrict k1v, double* __restrict k2x, const double* __restrict k2v,
-                     double* __restrict ex, double* __restrict ev, double* __restrict ratio,
-                     double* __restrict x_start, double* __restrict x, double* __restrict v) {
+// The local error against the embedded first-order solution, e = h (k1 + k2) / 2,
+// after stage 2's position part is completed: k2x += g h k2v.
+inline void Errors(std::size_t n, double h, double gh, const double* __restrict k1x, const double* __restrict k1v,
+                   double* __restrict k2x, const double* __restrict k2v, double* __restrict ex,
+                   double* __restrict ev) {
   for (std::size_t i = 0; i < n; ++i) {
     k2x[i] += gh * k2v[i];
     ev[i] = 0.5 * h * (k1v[i] + k2v[i]);
     ex[i] = 0.5 * h * (k1x[i] + k2x[i]);
+  }
+}
+
+// The right-hand side of the filtered error estimate W^-1 e (ErrorEstimate::kFiltered
+// of train_model.h): r = M ev + g h (K ex),
+// the coupler terms as in ChainRhs (ChainRhs with F = M ev). f is scratch of n - 1.
+inline void FilterRhs(std::size_t n, double gh, const double* __restrict M, const double* __restrict K,
+                      const double* __restrict ex, const double* __restrict ev, double* __restrict f,
+                      double* __restrict r) {
+  for (std::size_t i = 0; i < n; ++i) r[i] = M[i] * ev[i];
+  if (n < 2) return;
+  for (std::size_t j = 0; j + 1 < n; ++j) f[j] = gh * K[j] * (ex[j] - ex[j + 1]);
+  r[0] -= f[0];
+  for (std::size_t i = 1; i + 1 < n; ++i) r[i] = r[i] + f[i - 1] - f[i];
+  r[n - 1] += f[n - 2];
+}
+
+// The new state. With the filtered estimate (gh_filter = g h), ev holds the velocity
+// part of W^-1 e (the solve of FilterRhs), and ex += g h ev completes its position
+// part; with the plain one (gh_filter = 0), ex and ev are e as Errors left it. Each
+// velocity's error over its tolerance (against the velocity at the step's start),
+// the start positions kept, y += h (1.5 k1 + 0.5 k2). Returns the largest ratio.
+inline double Update(std::size_t n, double h, double gh_filter, double tol_v, double rel,
+                     const double* __restrict k1x, const double* __restrict k1v, const double* __restrict k2x,
+                     const double* __restrict k2v, double* __restrict ex, const double* __restrict ev,
+                     double* __restrict ratio, double* __restrict x_start, double* __restrict x,
+                     double* __restrict v) {
+  if (gh_filter != 0.0)
+    for (std::size_t i = 0; i < n; ++i) ex[i] += gh_filter * ev[i];
+  for (std::size_t i = 0; i < n; ++i) {
     ratio[i] = __builtin_fabs(ev[i]) / (tol_v + rel * __builtin_fabs(v[i]));
     x_start[i] = x[i];
     x[i] += h * (1.5 * k1x[i] + 0.5 * k2x[i]);

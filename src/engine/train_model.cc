@@ -17,6 +17,14 @@ const char* SchemeName(IntegrationScheme s) {
   return "?";
 }
 
+const char* ErrorEstimateName(ErrorEstimate e) {
+  switch (e) {
+    case ErrorEstimate::kPlain: return "plain";
+    case ErrorEstimate::kFiltered: return "filtered";
+  }
+  return "?";
+}
+
 double TrainModel::train_length_m() const { return std::accumulate(length_m.begin(), length_m.end(), 0.0); }
 double TrainModel::total_mass_kg() const { return std::accumulate(mass_kg.begin(), mass_kg.end(), 0.0); }
 

@@ -34,8 +34,16 @@ struct VehicleType {
 enum class IntegrationScheme { kRosenbrock2, kRungeKutta4, kSymplecticEuler };
 const char* SchemeName(IntegrationScheme s);
 
+// rosenbrock2's local error estimate (docs/integration.md, "Error control"): the
+// difference from the embedded first-order solution as it is (kPlain), or filtered by
+// W^-1 for the velocity and force criteria (kFiltered), which discounts the stiff
+// components the L-stable scheme damps anyway. The rate criterion is never filtered.
+enum class ErrorEstimate { kPlain, kFiltered };
+const char* ErrorEstimateName(ErrorEstimate e);
+
 struct SolverOptions {
   IntegrationScheme scheme = IntegrationScheme::kRosenbrock2;
+  ErrorEstimate error_estimate = ErrorEstimate::kPlain;
   double step_s = 0.005;         // the step (fixed schemes); adaptive: the first step tried
   double max_step_s = 0.5;       // adaptive: the largest step
   // Adaptive step control (rosenbrock2 only, docs/integration.md): the local error of

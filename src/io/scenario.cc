@@ -459,6 +459,9 @@ Scenario LoadScenarioText(const std::string& text, const std::string& path, cons
   m.solver.scheme = scheme == "rk4"                ? IntegrationScheme::kRungeKutta4
                     : scheme == "symplectic_euler" ? IntegrationScheme::kSymplecticEuler
                                                    : IntegrationScheme::kRosenbrock2;
+  m.solver.error_estimate =
+      sol.Str("error_estimate", "plain", {"plain", "filtered"}) == "filtered" ? ErrorEstimate::kFiltered
+                                                                               : ErrorEstimate::kPlain;
   ReadBound(sol, "solver", "", [&m](const Binding& b, double si) { b.set_train(m, si); });
   m.solver.adaptive = sol.Bool("adaptive", true);
   sol.Done();

@@ -42,6 +42,10 @@ TEST(Scenario, SetOverridesAnyScalarByPath) {
   EXPECT_DOUBLE_EQ(s.model.mass_kg[2], 80e3);
   EXPECT_EQ(s.model.solver.scheme, IntegrationScheme::kRungeKutta4);
   EXPECT_EQ(s.model.n_vehicles(), 3u);
+  EXPECT_EQ(s.model.solver.error_estimate, ErrorEstimate::kPlain);  // the default
+  const Scenario f = LoadScenario(kImpact, {{"solver.error_estimate=filtered"}});
+  EXPECT_EQ(f.model.solver.error_estimate, ErrorEstimate::kFiltered);
+  EXPECT_NE(f.resolved_toml.find("error_estimate = \"filtered\""), std::string::npos);
 }
 
 TEST(Scenario, ResolvedConfigReadsBackToTheSameModel) {
@@ -66,6 +70,10 @@ TEST(Scenario, ErrorsNameKeyValueAndAllowedRange) {
   EXPECT_NE(e.find("step_s"), std::string::npos) << e;  // lists what is allowed
   e = Error(kImpact, {"solver.scheme=euler"});
   EXPECT_NE(e.find("\"rosenbrock2\""), std::string::npos) << e;
+  e = Error(kImpact, {"solver.error_estimate=smooth"});
+  EXPECT_NE(e.find("solver.error_estimate"), std::string::npos) << e;
+  EXPECT_NE(e.find("smooth"), std::string::npos) << e;
+  EXPECT_NE(e.find("\"filtered\""), std::string::npos) << e;
   e = Error(kImpact, {"consist.layout=2*C99"});
   EXPECT_NE(e.find("unknown vehicle type 'C99'"), std::string::npos) << e;
   e = Error(kImpact, {"route.file=missing.csv"});

@@ -74,7 +74,8 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-TEST(Convergence, PeakForcesConvergeAsTheForceToleranceTightens) {
+// The convergence of the run-in case with rosenbrock2's error estimate `estimate`.
+void CheckConvergence(ErrorEstimate estimate) {
   // Single connections' envelopes are sensitive to the slack gaps at the run-in,
   // and so to perturbations far below any tolerance: one model alone shows the
   // conditioning of the case as much as the solver's error. So every figure is
@@ -89,6 +90,7 @@ TEST(Convergence, PeakForcesConvergeAsTheForceToleranceTightens) {
     const double scale = 1.0 + 1e-7 * k;
     auto model = [&](double tol_N) {
       TrainModel m = RunInModel(tol_N);
+      m.solver.error_estimate = estimate;
       for (std::size_t i = 1; i < m.vehicles.size(); ++i) m.vehicles[i].mass_kg *= scale;
       DeriveArrays(m);
       return m;
@@ -127,7 +129,8 @@ TEST(Convergence, PeakForcesConvergeAsTheForceToleranceTightens) {
     double steps, draft, buff, worst, worst_max, rms;
   };
   std::vector<Medians> med;
-  std::printf("medians over %d models (largest of them in brackets):\n", ensemble);
+  std::printf("error estimate %s, medians over %d models (largest of them in brackets):\n",
+              ErrorEstimateName(estimate), ensemble);
   for (std::size_t t = 0; t < tolerances_kN.size(); ++t) {
     auto pick = [&](auto f) {
       std::vector<double> v;
@@ -173,6 +176,48 @@ TEST(Convergence, PeakForcesConvergeAsTheForceToleranceTightens) {
   EXPECT_LT(med.back().buff, med.front().buff);
   // the reference is converged well below every error measured
   EXPECT_LT(floor.envelope_rms, 0.2 * med.back().rms);
+}
+
+TEST(Convergence, PeakForcesConvergeAsTheForceToleranceTightens) { CheckConvergence(ErrorEstimate::kPlain); }
+
+// solver.error_estimate = "filtered": the same convergence, the same assertions.
+TEST(Convergence, PeakForcesConvergeWithTheFilteredErrorEstimate) { CheckConvergence(ErrorEstimate::kFiltered); }
+
+// The filter discounts the stiff components (the friction band's damping above all),
+// so on the run-in case it takes fewer steps than the plain estimate at the default
+// tolerances; with no coupler stiffness or damping in the matrix (every coupler in
+// its slack) it is the identity.
+TEST(Convergence, FilteredEstimateTakesFewerStepsWhereTheCouplersAreStiff) {
+  TrainModel plain = RunInModel(1e3), filtered = plain;
+  filtered.solver.error_estimate = ErrorEstimate::kFiltered;
+  const TripResult a = RunTrip(plain), b = RunTrip(filtered);
+  ASSERT_EQ(a.status, TripStatus::kTimeLimit) << a.message;
+  ASSERT_EQ(b.status, TripStatus::kTimeLimit) << b.message;
+  EXPECT_LT(b.summary.steps, a.summary.steps);
+  EXPECT_LT(b.summary.rejected_steps, a.summary.rejected_steps);
+  // One step from the middle of the slack at about 1 m/s: no connection is engaged,
+  // the system matrix is M alone, and the velocity part of W^-1 e is that of e, so
+  // both estimates give the same velocity error (to rounding: the filter's solve
+  // multiplies by M and divides by it again). Its position part is ex + g h ev.
+  TrainModel coast = RunInModel(1e3);
+  coast.initial.couplers = CouplerStart::kNeutral;
+  coast.initial.speed_mps.resize(coast.n_vehicles());
+  for (std::size_t i = 0; i < coast.n_vehicles(); ++i) coast.initial.speed_mps[i] = 1.0 + 1e-3 * static_cast<double>(i);
+  Validate(coast);
+  Workspace::StepErrors e[2];
+  for (int f = 0; f < 2; ++f) {
+    coast.solver.error_estimate = f ? ErrorEstimate::kFiltered : ErrorEstimate::kPlain;
+    TrainState st = InitialState(coast);
+    Workspace ws(coast);
+    EvaluateForces(coast, st, st.x.data(), st.v.data(), st.t_s, ws, true);
+    for (std::size_t j = 0; j < coast.n_connections(); ++j) ASSERT_EQ(ws.K_N_per_m[j] + ws.C_Ns_per_m[j], 0.0);
+    Step(coast, st, ws, 0.05);
+    e[f] = ws.step_errors;
+  }
+  EXPECT_GT(e[0].velocity, 0.0);
+  EXPECT_NEAR(e[1].velocity, e[0].velocity, 1e-12 * e[0].velocity);
+  EXPECT_GT(e[0].rate, 0.0);
+  EXPECT_EQ(e[1].rate, e[0].rate);  // never filtered
 }
 
 }  // namespace
