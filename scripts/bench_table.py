@@ -108,12 +108,14 @@ REFERENCE_TOLERANCES = ["--set", "solver.force_tolerance_kN=0.01", "--set", "sol
                         "--set", "solver.relative_tolerance=1e-6"]
 
 
-def replayed_segment(hs, tmp, segment):
-    """Runs the first SEGMENT seconds of the trip with the default solver, recording its
-    controls in TMP, and returns the arguments that replay them over the segment."""
+def replayed_segment(hs, tmp, segment, extra=()):
+    """Runs the first SEGMENT seconds of the trip with the default solver (and the
+    --set arguments EXTRA), recording its controls in TMP, and returns the arguments
+    that replay them over the segment."""
     seg = f"solver.max_time_s={segment:g}"
     controls = os.path.join(tmp, "controls.csv")
-    run([hs, "run", TRIP, "-o", os.path.join(tmp, "rec.h5"), "-q", "--set", seg, "--record-controls", controls])
+    run([hs, "run", TRIP, "-o", os.path.join(tmp, "rec.h5"), "-q", "--set", seg, "--record-controls", controls] +
+        list(extra))
     return ["--set", "driving.mode=schedule", "--set", f'driving.schedule_file="{controls}"', "--set", seg]
 
 

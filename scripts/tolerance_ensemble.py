@@ -8,12 +8,16 @@ on MODELS models: the C80 wagons 1e-7 k heavier, k = 0 to MODELS - 1. Each runs
 against its own reference (rosenbrock2 at 0.01 kN and 1e-6 m/s, cached in
 BUILD_DIR/bench_cache and shared with scripts/bench.sh), at every setting asked for.
 It prints the median steps and, over the models, the median and the largest errors:
-peak draft, peak buff, worst connection envelope, the rms of all envelopes, and the
-worst energy term (the measures of scripts/bench_table.py).
+peak draft, peak buff, worst connection envelope, the rms of all envelopes, the
+worst energy term (the measures of scripts/bench_table.py), and the draft-gear
+dissipation's own error (the energy measure reads a term that small against a
+thousandth of the largest one).
 
 Usage: tolerance_ensemble.py BUILD_DIR [--segment S] [--models K]
                              [--settings F:R,F:R,...]   (force kN : tolerance_mps)
+                             [--set PATH=VALUE ...]     (every run, the references too)
 """
+import hashlib
 import argparse
 import concurrent.futures
 import os
@@ -35,6 +39,8 @@ def main():
     ap.add_argument("--models", type=int, default=7, help="models in the ensemble (default 7)")
     ap.add_argument("--settings", default="2:4e-4,1:2e-4,1:1e-4,1:5e-5,0.5:5e-5",
                     help="comma-separated force_tolerance_kN:tolerance_mps pairs")
+    ap.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                    help="a scenario value for every run, the references too, as for haulsim run (repeatable)")
     a = ap.parse_args()
     try:
         settings = [(float(f), float(r)) for f, r in (p.split(":") for p in a.settings.split(","))]
@@ -46,14 +52,17 @@ def main():
     cache = os.path.join(a.build, "bench_cache")
     os.makedirs(cache, exist_ok=True)
     tmp = tempfile.mkdtemp(prefix="haulsim_tolerance.")
-    replay = replayed_segment(hs, tmp, a.segment)
+    extra = [x for v in a.set for x in ("--set", v)]
+    replay = replayed_segment(hs, tmp, a.segment, extra)
     tight = REFERENCE_TOLERANCES
     stamp = int(os.path.getmtime(hs))
+    if extra:  # references of their own, cached apart from scripts/bench.sh's
+        stamp = f"{stamp}_{hashlib.sha1(' '.join(a.set).encode()).hexdigest()[:10]}"
 
     def reference(k):  # shared with scripts/bench.sh
         path = reference_path(cache, a.segment, stamp, k)
         if not os.path.exists(path):  # haulsim writes it whole or not at all
-            subprocess.run([hs, "run", TRIP, "-o", path, "-q"] + replay + tight + model_mass(k), check=True,
+            subprocess.run([hs, "run", TRIP, "-o", path, "-q"] + replay + extra + tight + model_mass(k), check=True,
                            stdout=subprocess.DEVNULL)
         return Trip(path)
 
@@ -64,18 +73,20 @@ def main():
         def member(job):
             (f, r), k = job
             out = os.path.join(tmp, f"m_{f:g}_{r:g}_{k}.h5")
-            subprocess.run([hs, "run", TRIP, "-o", out, "-q"] + replay + model_mass(k) +
+            subprocess.run([hs, "run", TRIP, "-o", out, "-q"] + replay + extra + model_mass(k) +
                            ["--set", f"solver.force_tolerance_kN={f!r}", "--set", f"solver.tolerance_mps={r!r}"],
                            check=True, stdout=subprocess.DEVNULL)
             t = Trip(out)
             d, b, env, en = t.errors(refs[k])
             os.remove(out)
-            return t.steps, d, b, env, t.rms_envelope_error(refs[k]), en
+            g, g_ref = t.energy["draft_gear"], refs[k].energy["draft_gear"]
+            return t.steps, d, b, env, t.rms_envelope_error(refs[k]), en, abs(g - g_ref) / max(abs(g_ref), 1.0)
 
         print(f"\ncase-study trip, first {a.segment:g} s, recorded controls replayed; {a.models} models (C80 wagons "
-              f"1e-7 k heavier), each against its own reference; medians over the models, the largest in brackets\n")
+              f"1e-7 k heavier), each against its own reference; medians over the models, the largest in brackets"
+              + (f"; with {' '.join(a.set)}" if a.set else "") + "\n")
         hdr = (f"{'force kN':>9s} {'tol m/s':>8s} {'steps':>9s} {'peak draft':>18s} {'peak buff':>18s} "
-               f"{'worst envelope':>18s} {'rms envelopes':>14s} {'energy':>9s}")
+               f"{'worst envelope':>18s} {'rms envelopes':>14s} {'energy':>9s} {'gear dissipation':>17s}")
         print(hdr)
         print("-" * len(hdr))
         for s in settings:
@@ -83,7 +94,7 @@ def main():
             med, top = np.median(e, axis=0), np.max(e, axis=0)
             cell = [f"{100 * med[c]:.3f} ({100 * top[c]:.2f}) %" for c in (1, 2, 3)]
             print(f"{s[0]:9g} {s[1]:8g} {med[0]:9.0f} {cell[0]:>18s} {cell[1]:>18s} {cell[2]:>18s} "
-                  f"{100 * med[4]:12.3f} % {100 * med[5]:7.3f} %", flush=True)
+                  f"{100 * med[4]:12.3f} % {100 * med[5]:7.3f} % {100 * med[6]:15.3f} %", flush=True)
 
 
 if __name__ == "__main__":
