@@ -90,6 +90,13 @@ class Trip:
         e = self.envelope_errors(ref)
         return float(np.sqrt(np.mean(e ** 2))) if e.size else 0.0
 
+    def dissipation_error(self, ref):
+        """The draft-gear dissipation's error against ref, relative to its own value (1 J
+        at least). The energy measure of errors() reads a term this small against a
+        thousandth of the largest term, which hides its error."""
+        g = ref.energy["draft_gear"]
+        return abs(self.energy["draft_gear"] - g) / max(abs(g), 1.0)
+
     def errors(self, ref):
         """(peak draft, peak buff, worst connection envelope, worst energy term), relative."""
         # relative to the reference's peak (1 kN at least, for a trip without buff)

@@ -27,7 +27,9 @@ models' references lie from the first one's: the trip's own conditioning.
 Printed for every run: its steps and wall time; the peak draft and buff forces; and
 against the reference the errors of those peaks, of the worst connection's force
 envelope (relative to that connection's peak; with that connection and the error in
-kN), the largest envelope error of any connection in kN, and the worst energy term.
+kN), the largest envelope error of any connection in kN, the worst energy term, and
+the draft-gear dissipation's own error (the energy measure reads a term that small
+against a thousandth of the largest one).
 
 Only the adaptive rosenbrock2 solver has tolerances; other schemes are refused.
 Exit status: 0 done; 1 a haulsim run failed (its message is shown); 2 bad arguments.
@@ -192,7 +194,7 @@ def main(argv=None):
         print()
         head = f"{'run':32s} {'steps':>10s} {'wall':>8s} {'draft kN':>9s} {'buff kN':>9s}   " \
                f"{'errors: draft':>13s} {'buff':>9s} {'envelope':>9s} {'(conn':>6s} {'kN)':>7s} " \
-               f"{'max kN':>7s} {'energy':>9s}"
+               f"{'max kN':>7s} {'energy':>9s} {'gear diss.':>10s}"
         print(head)
         rows = [(k, f"tolerances / {a.factor ** k:g}" + (" (as set)" if k == 0 else "") +
                  (" = reference" if k == ref_k else "")) for k in range(a.levels)]
@@ -211,12 +213,13 @@ def main(argv=None):
                 worst = int(np.argmax(e_rel)) if e_rel.size else -1
                 w_kN = e_abs[worst] if e_rel.size else 0.0
                 line += f"{pct(d):>13s} {pct(b):>9s} {pct(env):>9s} {worst:6d} {w_kN:7.1f} " \
-                        f"{(np.max(e_abs) if e_abs.size else 0.0):7.1f} {pct(en):>9s}"
+                        f"{(np.max(e_abs) if e_abs.size else 0.0):7.1f} {pct(en):>9s} " \
+                        f"{pct(t.dissipation_error(ref)):>10s}"
             print(line)
         print()
         d, b, env, en = trips[0].errors(ref)
         print(f"As set, against the reference: peak draft {pct(d)}, peak buff {pct(b)}, worst envelope {pct(env)}, "
-              f"energy {pct(en)}.")
+              f"energy {pct(en)} (the draft-gear dissipation on its own {pct(trips[0].dissipation_error(ref))}).")
         if floor_ok:
             fd, fb, fenv, fen = trips["floor"].errors(ref)
             print(f"The floor (the reference moved by wagons {PERTURBATION:g} heavier): peak draft {pct(fd)}, "
@@ -237,13 +240,14 @@ def main(argv=None):
                       f"envelope band {band:.1f} kN; reference: {ref.draft / 1e3:.1f} and {ref.buff / 1e3:.1f} kN.")
             if a.models >= 2:
                 members = [(trips[0], ref)] + [(trips[f"model{k}"], trips[f"model{k}_ref"]) for k in range(1, a.models)]
-                e = np.array([list(t.errors(r)) + [t.rms_envelope_error(r)] for t, r in members])
+                e = np.array([list(t.errors(r)) + [t.rms_envelope_error(r), t.dissipation_error(r)]
+                              for t, r in members])
                 med, top = np.median(e, axis=0), np.max(e, axis=0)
                 print(f"Over {a.models} models (every wagon type 0 to {(a.models - 1) * MODEL_PERTURBATION:g} heavier), "
                       f"each as set against its own reference, median (largest): peak draft {pct(med[0])} "
                       f"({pct(top[0])}), peak buff {pct(med[1])} ({pct(top[1])}), worst envelope {pct(med[2])} "
                       f"({pct(top[2])}), rms of the envelopes {pct(med[4])} ({pct(top[4])}), energy {pct(med[3])} "
-                      f"({pct(top[3])}).")
+                      f"({pct(top[3])}), the draft-gear dissipation on its own {pct(med[5])} ({pct(top[5])}).")
                 c = np.array([list(trips[f"model{k}_ref"].errors(ref)) + [trips[f"model{k}_ref"].rms_envelope_error(ref)]
                               for k in range(1, a.models)])
                 print(f"The models' references against the first one's (the trip's own conditioning), from - to: "

@@ -79,8 +79,7 @@ def main():
             t = Trip(out)
             d, b, env, en = t.errors(refs[k])
             os.remove(out)
-            g, g_ref = t.energy["draft_gear"], refs[k].energy["draft_gear"]
-            return t.steps, d, b, env, t.rms_envelope_error(refs[k]), en, abs(g - g_ref) / max(abs(g_ref), 1.0)
+            return t.steps, d, b, env, t.rms_envelope_error(refs[k]), en, t.dissipation_error(refs[k])
 
         print(f"\ncase-study trip, first {a.segment:g} s, recorded controls replayed; {a.models} models (C80 wagons "
               f"1e-7 k heavier), each against its own reference; medians over the models, the largest in brackets"

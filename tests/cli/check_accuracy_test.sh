@@ -39,14 +39,16 @@ def peaks(p):
         s = f["summary"]
         return (float(s["max_draft_force"][()]), float(s["max_buff_force"][()]),
                 f["envelopes/connection_max_force"][:], f["envelopes/connection_min_force"][:],
-                int(s["steps"][()]), f["controls/traction"][:], f["controls/time"][:])
+                int(s["steps"][()]), f["controls/traction"][:], f["controls/time"][:],
+                float(f["energy/draft_gear"][()]))
 a, r = peaks(f"{keep}/level0.h5"), peaks(f"{keep}/level2.h5")
 d = 100 * abs(a[0] - r[0]) / r[0]
 scale = np.maximum(np.maximum(np.abs(r[2]), np.abs(r[3])), 1.0)
 env = np.maximum(np.abs(a[2] - r[2]), np.abs(a[3] - r[3])) / scale
 line = next(l for l in out.splitlines() if l.startswith("tolerances / 1 (as set)"))
 cols = line.split()
-want = [f"{d:.3f}", f"{100 * env.max():.3f}", str(int(np.argmax(env)))]
+gear = 100 * abs(a[7] - r[7]) / max(abs(r[7]), 1.0)
+want = [f"{d:.3f}", f"{100 * env.max():.3f}", str(int(np.argmax(env))), f"{gear:.3f}"]
 ok = True
 for w in want:
     if w not in cols:
@@ -56,7 +58,8 @@ if not (a[4] < r[4]):
 # the reference replayed the first run's controls
 if not (np.array_equal(a[5], r[5]) and np.array_equal(a[6], r[6])):
     print("FAIL: the reference's controls differ from the first run's"); ok = False
-print("ok: printed errors match the files (draft %s %%, envelope %s %% at connection %s)" % tuple(want) if ok else "")
+print("ok: printed errors match the files (draft %s %%, envelope %s %% at connection %s, gear dissipation %s %%)"
+      % tuple(want) if ok else "")
 sys.exit(0 if ok else 1)
 PYEOF
 grep -q "^The floor" "$TMP/out.txt" && pass "floor line" || bad "no floor line"
