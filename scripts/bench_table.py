@@ -25,6 +25,7 @@ Usage: bench_table.py BUILD_DIR [--runs N] [--segment S] [--quick] [--ensemble K
 """
 import argparse
 import os
+import re
 import statistics
 import subprocess
 import sys
@@ -137,6 +138,23 @@ def reference_path(cache, segment, stamp, k=0):
     return os.path.join(cache, f"reference_{segment:g}s{model}_{stamp}.h5")
 
 
+CACHE_NAME = re.compile(r"_(\d+)(?:_[0-9a-f]{10})?\.h5$")  # ..._STAMP.h5 or ..._STAMP_SETHASH.h5
+
+
+def prune_cache(cache, stamp):
+    """Removes the cached trips of other binaries from CACHE: their names carry the
+    mtime of the haulsim that computed them, so no later binary can use them. Returns
+    the bytes freed."""
+    freed = 0
+    for name in os.listdir(cache):
+        m = CACHE_NAME.search(name)
+        if m and int(m.group(1)) != stamp:
+            path = os.path.join(cache, name)
+            freed += os.path.getsize(path)
+            os.remove(path)
+    return freed
+
+
 def pct(x):
     return f"{100.0 * x:.3f} %"
 
@@ -163,6 +181,9 @@ def main():
     # 100 t), whose difference from the reference is the floor below which no
     # solver's error means anything: the conditioning of the trip itself
     stamp = int(os.path.getmtime(hs))
+    freed = prune_cache(cache, stamp)
+    if freed:
+        print(f"bench: removed {freed / 2**20:.0f} MiB of earlier binaries' references from {cache}", file=sys.stderr)
     tight = REFERENCE_TOLERANCES
     refs = {}
     for name, extra in (("reference", []), ("perturbed", ["--set", "vehicle_types.C80.mass_t=100.0001"])):

@@ -28,8 +28,8 @@ import tempfile
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_table import (REFERENCE_TOLERANCES, TRIP, Trip, model_mass, reference_path,  # noqa: E402
-                         replayed_segment)
+from bench_table import (REFERENCE_TOLERANCES, TRIP, Trip, model_mass, prune_cache,  # noqa: E402
+                         reference_path, replayed_segment)
 
 
 def main():
@@ -56,6 +56,10 @@ def main():
     replay = replayed_segment(hs, tmp, a.segment, extra)
     tight = REFERENCE_TOLERANCES
     stamp = int(os.path.getmtime(hs))
+    freed = prune_cache(cache, stamp)
+    if freed:
+        print(f"tolerance_ensemble: removed {freed / 2**20:.0f} MiB of earlier binaries' references from {cache}",
+              file=sys.stderr)
     if extra:  # references of their own, cached apart from scripts/bench.sh's
         stamp = f"{stamp}_{hashlib.sha1(' '.join(a.set).encode()).hexdigest()[:10]}"
 
