@@ -50,11 +50,22 @@ inline void Stage2Rx(std::size_t n, const double* __restrict v1, const double* _
   for (std::size_t i = 0; i < n; ++i) k2x[i] = v1[i] - 2.0 * k1x[i];
 }
 
+// Adds the coupler terms g h (K rx) of the linear system's right-hand side to r: the
+// terms f_j = g h K_j (rx_j - rx_{j+1}) pull vehicle j back and j + 1 on. A walk
+// along the train adds each vehicle's front term (+f_{j-1}) before its rear one
+// (-f_j); element-wise, in that order, the sums are the walk's to the bit. f is
+// scratch of n - 1.
+inline void AddCouplerTerms(std::size_t n, double gh, const double* __restrict K, const double* __restrict rx,
+                            double* __restrict f, double* __restrict r) {
+  if (n < 2) return;
+  for (std::size_t j = 0; j + 1 < n; ++j) f[j] = gh * K[j] * (rx[j] - rx[j + 1]);
+  r[0] -= f[0];
+  for (std::size_t i = 1; i + 1 < n; ++i) r[i] = r[i] + f[i - 1] - f[i];
+  r[n - 1] += f[n - 2];
+}
+
 // The linear system's right-hand side: r = F - 2 M k1v (stage 2; F - 0.0 for stage 1,
-// k1v null) + g h (K rx). The coupler terms f_j = g h K_j (rx_j - rx_{j+1}) pull
-// vehicle j back and j + 1 on. A walk along the train adds each vehicle's front term
-// (+f_{j-1}) before its rear one (-f_j); element-wise, in that order, the sums are the
-// walk's to the bit. f is scratch of n - 1.
+// k1v null) + g h (K rx).
 inline void ChainRhs(std::size_t n, double gh, const double* __restrict F, const double* __restrict M,
                      const double* __restrict K, const double* __restrict rx, const double* __restrict k1v,
                      double* __restrict f, double* __restrict r) {
@@ -63,11 +74,7 @@ inline void ChainRhs(std::size_t n, double gh, const double* __restrict F, const
   } else {
     for (std::size_t i = 0; i < n; ++i) r[i] = F[i] - 0.0;  // as F - (stage 2 term 0)
   }
-  if (n < 2) return;
-  for (std::size_t j = 0; j + 1 < n; ++j) f[j] = gh * K[j] * (rx[j] - rx[j + 1]);
-  r[0] -= f[0];
-  for (std::size_t i = 1; i + 1 < n; ++i) r[i] = r[i] + f[i - 1] - f[i];
-  r[n - 1] += f[n - 2];
+  AddCouplerTerms(n, gh, K, rx, f, r);
 }
 
 // The local error against the embedded first-order solution, e = h (k1 + k2) / 2,
@@ -83,17 +90,13 @@ inline void Errors(std::size_t n, double h, double gh, const double* __restrict 
 }
 
 // The right-hand side of the filtered error estimate W^-1 e (ErrorEstimate::kFiltered
-// of train_model.h): r = M ev + g h (K ex),
-// the coupler terms as in ChainRhs (ChainRhs with F = M ev). f is scratch of n - 1.
+// of train_model.h): r = M ev + g h (K ex), ChainRhs with F = M ev. f is scratch of
+// n - 1.
 inline void FilterRhs(std::size_t n, double gh, const double* __restrict M, const double* __restrict K,
                       const double* __restrict ex, const double* __restrict ev, double* __restrict f,
                       double* __restrict r) {
   for (std::size_t i = 0; i < n; ++i) r[i] = M[i] * ev[i];
-  if (n < 2) return;
-  for (std::size_t j = 0; j + 1 < n; ++j) f[j] = gh * K[j] * (ex[j] - ex[j + 1]);
-  r[0] -= f[0];
-  for (std::size_t i = 1; i + 1 < n; ++i) r[i] = r[i] + f[i - 1] - f[i];
-  r[n - 1] += f[n - 2];
+  AddCouplerTerms(n, gh, K, ex, f, r);
 }
 
 // The new state. With the filtered estimate (gh_filter = g h), ev holds the velocity
