@@ -21,6 +21,15 @@ Half MakeHalf(std::size_t lo, std::size_t hi) {
   return {lo, hi, lo + rows / 2, rows / 2, rows - 1 - rows / 2};  // n_top is n_bottom or n_bottom + 1
 }
 
+// The rows that every chain of the halves H[0..NH) has (the loops that run them all
+// interleaved); the rest of each half's rows follow on their own.
+template <int NH>
+std::size_t CommonRows(const Half* H) {
+  std::size_t common = H[0].n_bottom;
+  for (int s = 1; s < NH; ++s) common = std::min(common, H[s].n_bottom);
+  return common;
+}
+
 // Eliminates the halves H[0..NH) of W', their chains interleaved. Rows from the top
 // eliminate their coupling upwards (Thomas): inv_pivot, multiplier = a_i / pivot and
 // back = c_i / pivot. Rows from the bottom eliminate their coupling downwards:
@@ -74,8 +83,7 @@ void FactorHalves(std::size_t n, const double* M, const double* C, const double*
     e_down[s] = e_jm1;
     if (NH == 2) g[j] = s == 0 ? (g_cut[0] = -fa[j] * g_cut[0]) : 0.0;
   };
-  std::size_t common = H[0].n_bottom;
-  for (int s = 1; s < NH; ++s) common = std::min(common, H[s].n_bottom);
+  const std::size_t common = CommonRows<NH>(H);
   for (std::size_t k = 0; k < common; ++k) {
     for (int s = 0; s < NH; ++s) {
       top(s, k);
@@ -111,8 +119,7 @@ void BackHalves(const Half* H, const Factors& f, const double* r, double* x) {
     up[s] = x[i] = r[i] - bc[i] * up[s];
     down[s] = x[j] = r[j] - bc[j] * down[s];
   };
-  std::size_t common = H[0].n_bottom;
-  for (int s = 1; s < NH; ++s) common = std::min(common, H[s].n_bottom);
+  const std::size_t common = CommonRows<NH>(H);
   for (int s = 0; s < NH; ++s) {
     const Half& h = H[s];
     up[s] = down[s] = x[h.mid];
@@ -138,8 +145,7 @@ void SolveHalves(const Half* H, const Factors& f, double* r, double* x) {
     y[s] = r[i] = r[i] * ib[i] - fa[i] * y[s];
     z[s] = r[j] = r[j] * ib[j] - fa[j] * z[s];
   };
-  std::size_t common = H[0].n_bottom;
-  for (int s = 1; s < NH; ++s) common = std::min(common, H[s].n_bottom);
+  const std::size_t common = CommonRows<NH>(H);
   for (std::size_t k = 0; k < common; ++k)
     for (int s = 0; s < NH; ++s) forward(s, k);
   for (int s = 0; s < NH; ++s) {
