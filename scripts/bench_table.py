@@ -12,8 +12,9 @@ practice of LTD codes. Rows:
     and the reference (rosenbrock2 at 0.01 kN and 1e-6 m/s, cached in
     build/bench_cache), with the floor: the reference recomputed with every wagon
     1e-6 heavier;
-  - the default's accuracy over an ensemble of models (wagons 1e-7 k heavier), each
-    against its own reference: the medians and the largest errors;
+  - the default's accuracy over an ensemble of draws (wagons 1e-5 k heavier), each
+    with a reference of its own: the medians of the draws against the references'
+    medians, and one draw against them;
   - the whole trip with the default solver (wall time), against a reference with
     tolerances 16 times tighter replaying its controls, and that reference's floor;
   - sweep throughput with 1 and 2 threads, and the parallel efficiency;
@@ -127,15 +128,57 @@ def replayed_segment(hs, tmp, segment, extra=()):
     return ["--set", "driving.mode=schedule", "--set", f'driving.schedule_file="{controls}"', "--set", seg]
 
 
-def model_mass(k):
-    """--set arguments for ensemble model k: the C80 wagons 1e-7 k heavier (none for 0)."""
-    return ["--set", f"vehicle_types.C80.mass_t={100.0 * (1.0 + 1e-7 * k)!r}"] if k else []
+# The ensemble's draws: the C80 wagons DRAW_STEP k heavier (1 kg in 100 t per k). Far
+# below any engineering significance, yet large enough that the default solver's step
+# sequence differs from draw to draw. Steps of 1e-7 k were used before (0.01 kg): they
+# left the default's steps nearly alike, so its draws repeated one outcome while the
+# references' did not, and the ensemble measured that one outcome (docs/integration.md,
+# "Draws").
+DRAW_STEP = 1e-5
+
+
+def draw_mass(k):
+    """--set arguments for draw k of an ensemble (none for k = 0)."""
+    return ["--set", f"vehicle_types.C80.mass_t={100.0 * (1.0 + DRAW_STEP * k)!r}"] if k else []
 
 
 def reference_path(cache, segment, stamp, k=0):
-    """The cached reference of ensemble model k for a segment and a binary."""
-    model = f"_model{k}" if k else ""
-    return os.path.join(cache, f"reference_{segment:g}s{model}_{stamp}.h5")
+    """The cached reference of draw k for a segment and a binary (draw 0 is the
+    reference of the table's first rows)."""
+    draw = f"_draw{k}" if k else ""
+    return os.path.join(cache, f"reference_{segment:g}s{draw}_{stamp}.h5")
+
+
+class Median(Trip):
+    """The draws of an ensemble as one trip: every figure that Trip's measures read
+    (steps, peaks, each connection's envelope, each energy term) is the median over
+    the draws. A poorly conditioned figure, such as one connection's envelope, is a
+    spread of outcomes rather than one value; its median is what a tolerance can be
+    said to converge."""
+
+    def __init__(self, trips):  # pylint: disable=super-init-not-called
+        self.steps = int(np.median([t.steps for t in trips]))
+        self.time = trips[0].time
+        self.n = trips[0].n
+        self.draft = float(np.median([t.draft for t in trips]))
+        self.buff = float(np.median([t.buff for t in trips]))
+        self.env_max = np.median([t.env_max for t in trips], axis=0)
+        self.env_min = np.median([t.env_min for t in trips], axis=0)
+        self.energy = {k: float(np.median([t.energy[k] for t in trips])) for k in trips[0].energy}
+
+
+def ensemble_errors(draws, refs):
+    """Errors of an ensemble against its references' (same draws, same controls):
+    (peak draft, peak buff, worst envelope, rms of the envelopes, worst energy term,
+    draft-gear dissipation) of the median trip against the references' median trip,
+    then (peak buff, worst envelope) of one draw against it, the median over the draws.
+    The first six are what the tolerance leaves in the outcome's centre; the last two
+    are what one run may be off, the trip's own spread included."""
+    m, r = Median(draws), Median(refs)
+    d, b, env, en = m.errors(r)
+    one = np.array([t.errors(r)[1:3] for t in draws])
+    return (d, b, env, m.rms_envelope_error(r), en, m.dissipation_error(r),
+            float(np.median(one[:, 0])), float(np.median(one[:, 1])))
 
 
 CACHE_NAME = re.compile(r"_(\d+)(?:_[0-9a-f]{10})?\.h5$")  # ..._STAMP.h5 or ..._STAMP_SETHASH.h5
@@ -166,7 +209,7 @@ def main():
     ap.add_argument("--segment", type=float, default=600.0, help="simulated seconds of the trip segment (default 600)")
     ap.add_argument("--quick", action="store_true", help="skip the whole trip and the 10,000-run memory sweep")
     ap.add_argument("--ensemble", type=int, default=7,
-                    help="models for the default's accuracy medians (default 7; 1 for the first model alone)")
+                    help="draws for the default's accuracy medians (default 7; 1 for the first draw alone)")
     a = ap.parse_args()
     hs = os.path.join(a.build, "haulsim")
     cache = os.path.join(a.build, "bench_cache")
@@ -240,20 +283,21 @@ def main():
           ", ".join(f"{sc / w:.3f}" for w, sc in zip(seg_walls[0], seg_walls[2])) +
           f" (median {statistics.median(sc / w for w, sc in zip(seg_walls[0], seg_walls[2])):.3f})")
 
-    # One model's envelope and buff errors are single draws of poorly conditioned
-    # quantities (docs/integration.md): the default again on ENSEMBLE - 1 more models,
-    # the C80 wagons 1e-7 k heavier (k = 1, 2, ...), each against its own reference
-    # (cached like the first, computed two at a time), and the medians over all
+    # One run's envelope and buff errors are single draws of poorly conditioned
+    # quantities (docs/integration.md, "Draws"): the default again on ENSEMBLE - 1 more
+    # draws, the C80 wagons 1e-5 k heavier (k = 1, 2, ...), and a reference for each
+    # (cached like the first, computed two at a time). The medians over the draws are
+    # compared, and one draw against the references' medians
     if a.ensemble > 1:
-        members = [(cases[0][2], ref)]
+        draws, refs_k = [cases[0][2]], [ref]
         pending, ref_paths, told = [], [], False
         for k in range(1, a.ensemble):
-            mass = model_mass(k)
+            mass = draw_mass(k)
             path = reference_path(cache, a.segment, stamp, k)
             ref_paths.append((path, mass))
             if not os.path.exists(path):
                 if not told:
-                    print(f"bench: computing the references of {a.ensemble - 1} more models (once)...", file=sys.stderr)
+                    print(f"bench: computing the references of {a.ensemble - 1} more draws (once)...", file=sys.stderr)
                     told = True
                 pending.append(subprocess.Popen([hs, "run", TRIP, "-o", path, "-q"] + replay + tight + mass,
                                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True))
@@ -261,21 +305,26 @@ def main():
                 for proc in pending:
                     _out, err = proc.communicate()
                     if proc.returncode != 0:
-                        sys.exit(f"bench: a model's reference exited {proc.returncode}:\n{err[-2000:]}")
+                        sys.exit(f"bench: a draw's reference exited {proc.returncode}:\n{err[-2000:]}")
                 pending = []
-        for path, mass in ref_paths:
-            out = os.path.join(tmp, "member.h5")
+        for k, (path, mass) in enumerate(ref_paths, start=1):
+            out = os.path.join(tmp, f"draw{k}.h5")
             run([hs, "run", TRIP, "-o", out, "-q"] + replay + mass)
-            members.append((Trip(out), Trip(path)))
-        errs = np.array([list(t.errors(r)) + [t.rms_envelope_error(r)] for t, r in members])
-        med, top = np.median(errs, axis=0), np.max(errs, axis=0)
-        print(f"\ndefault solver over {a.ensemble} models (C80 wagons 1e-7 k heavier, k = 0 to {a.ensemble - 1}), "
-              f"each against its own reference:")
-        for label, v in (("median", med), ("largest", top)):
-            print(f"  {label:8s} peak draft {pct(v[0])}, peak buff {pct(v[1])}, worst envelope {pct(v[2])}, "
-                  f"rms of the envelopes {pct(v[4])}, energy {pct(v[3])}")
-        print("  worst envelope, model by model: " + ", ".join(pct(e[2]) for e in errs) +
-              "; peak buff: " + ", ".join(pct(e[1]) for e in errs))
+            draws.append(Trip(out))
+            refs_k.append(Trip(path))
+        e = ensemble_errors(draws, refs_k)
+        floor = ensemble_errors(refs_k, refs_k)
+        print(f"\ndefault solver over {a.ensemble} draws (C80 wagons 1e-5 k heavier, k = 0 to {a.ensemble - 1}), "
+              f"against the references of the same draws:")
+        print(f"  medians of the draws against the references' medians: peak draft {pct(e[0])}, peak buff {pct(e[1])}, "
+              f"worst envelope {pct(e[2])}, rms of the envelopes {pct(e[3])}, energy {pct(e[4])}, "
+              f"draft-gear dissipation {pct(e[5])}")
+        print(f"  one draw against the references' medians (median over the draws): peak buff {pct(e[6])}, "
+              f"worst envelope {pct(e[7])}")
+        print(f"  the references' own draws against their medians (the floor): peak buff {pct(floor[6])}, "
+              f"worst envelope {pct(floor[7])}")
+        print("  peak buff, draw by draw: " + ", ".join(f"{t.buff / 1e3:.1f}" for t in draws) + " kN; references: " +
+              ", ".join(f"{t.buff / 1e3:.1f}" for t in refs_k) + " kN")
 
     if not a.quick:
         # the whole trip, recording its controls (a replay is bit-identical to the run),

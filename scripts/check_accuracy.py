@@ -9,20 +9,25 @@ The scenario is run as set (with any --set overrides), recording its controls. T
 the same controls are replayed at tolerances F, F^2, ... times tighter (every one of
 solver.force_tolerance_kN, solver.tolerance_mps and solver.relative_tolerance), so
 the runs differ only in their integration, not in what the driver did. The tightest
-run is the reference. Last, the reference is recomputed with every wagon type 1e-6
-heavier: how far that moves the results is the floor, the conditioning of the trip
-itself, below which no difference means anything (docs/integration.md). The run as set
-is also repeated with the wagons 1e-6 heavier: how far that moves it shows whether its
-error is a bias or a draw of the trip's sensitivity at that tolerance. With --spread K
-it is repeated K times (wagons 1e-6 to K x 1e-6 heavier), and the spread of its peaks is
-printed: the band a single run at that tolerance falls in.
+run is the reference. Last, the reference is recomputed with every wagon type 1e-5
+heavier (1 kg in 100 t): how far that moves the results is the floor, the
+conditioning of the trip itself, below which no difference means anything
+(docs/integration.md). The run as set is also repeated with the wagons 1e-5 heavier:
+how far that moves it shows whether its error is a bias or a draw of the trip's
+sensitivity at that tolerance. With --spread K it is repeated K times (wagons 1e-5 to
+K x 1e-5 heavier), and the spread of its peaks is printed: the band a single run at
+that tolerance falls in. (Smaller changes, 1e-6 and 1e-7 as used before, can leave the
+run as set taking nearly the same steps, so that its twins repeat one outcome.)
 
 One model's envelope and peak errors are single draws of poorly conditioned
 quantities. With --models M the errors are also taken over an ensemble: M - 1 more
-models, every wagon type 1e-7 m heavier for model m = 1 .. M - 1, each with its run
+models, every wagon type 1e-5 m heavier for model m = 1 .. M - 1, each with its run
 as set and its own reference (the tightest level), replaying the same controls. The
-medians and the largest errors over the M models are printed, and how far the
-models' references lie from the first one's: the trip's own conditioning.
+medians and the largest errors over the M models are printed, each model against its
+own reference; then the median trip of the models (each peak, envelope and energy
+term the median over them) against the references' median trip, which is what the
+tolerance leaves once the draws' scatter is taken out; and how far the models'
+references lie from the first one's: the trip's own conditioning.
 
 Printed for every run: its steps and wall time; the peak draft and buff forces; and
 against the reference the errors of those peaks, of the worst connection's force
@@ -53,8 +58,8 @@ import bench_table  # noqa: E402  (Trip and its error measures)
 
 PROG = "check_accuracy.py"
 TOLERANCES = ("force_tolerance_kN", "tolerance_mps", "relative_tolerance")
-PERTURBATION = 1e-6
-MODEL_PERTURBATION = 1e-7  # between the models of --models
+PERTURBATION = bench_table.DRAW_STEP  # 1e-5: the floor, the twin and --spread
+MODEL_PERTURBATION = bench_table.DRAW_STEP  # between the models of --models
 
 
 class Failure(Exception):
@@ -107,10 +112,10 @@ def main(argv=None):
     ap.add_argument("--factor", type=float, default=4.0,
                     help="how much tighter each level is than the one before (default 4, more than 1)")
     ap.add_argument("--spread", type=int, default=1, metavar="K",
-                    help="repeat the run as set with the wagons 1e-6, 2e-6, ..., K x 1e-6 heavier and print the "
+                    help="repeat the run as set with the wagons 1e-5, 2e-5, ..., K x 1e-5 heavier and print the "
                          "spread of its peaks (default 1: one such run; 2 or more for the spread)")
     ap.add_argument("--models", type=int, default=1, metavar="M",
-                    help="errors over M models, every wagon type 1e-7 m heavier for model m, each against its own "
+                    help="errors over M models, every wagon type 1e-5 m heavier for model m, each against its own "
                          "reference (default 1: the scenario alone)")
     ap.add_argument("--jobs", type=int, default=2, help="runs at once (default 2)")
     ap.add_argument("--keep", metavar="DIR", help="keep the trip files in DIR (created; must not exist)")
@@ -248,6 +253,10 @@ def main(argv=None):
                       f"({pct(top[0])}), peak buff {pct(med[1])} ({pct(top[1])}), worst envelope {pct(med[2])} "
                       f"({pct(top[2])}), rms of the envelopes {pct(med[4])} ({pct(top[4])}), energy {pct(med[3])} "
                       f"({pct(top[3])}), the draft-gear dissipation on its own {pct(med[5])} ({pct(top[5])}).")
+                m = bench_table.ensemble_errors([t for t, _r in members], [r for _t, r in members])
+                print(f"The models' median trip against their references' median trip: peak draft {pct(m[0])}, "
+                      f"peak buff {pct(m[1])}, worst envelope {pct(m[2])}, rms of the envelopes {pct(m[3])}, "
+                      f"energy {pct(m[4])}, the draft-gear dissipation on its own {pct(m[5])}.")
                 c = np.array([list(trips[f"model{k}_ref"].errors(ref)) + [trips[f"model{k}_ref"].rms_envelope_error(ref)]
                               for k in range(1, a.models)])
                 print(f"The models' references against the first one's (the trip's own conditioning), from - to: "

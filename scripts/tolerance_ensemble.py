@@ -1,19 +1,22 @@
 #!/usr/bin/python3
 """What the solver's tolerances buy on the case-study trip, over an ensemble of models.
 
-One run's worst envelope and peak buff errors are single draws of poorly conditioned
-quantities (docs/integration.md). This script runs the first SEGMENT_S seconds of
-studies/tdeas_case/trip.toml, with the recorded controls of the default run replayed,
-on MODELS models: the C80 wagons 1e-7 k heavier, k = 0 to MODELS - 1. Each runs
-against its own reference (rosenbrock2 at 0.01 kN and 1e-6 m/s, cached in
-BUILD_DIR/bench_cache and shared with scripts/bench.sh), at every setting asked for.
-It prints the median steps and, over the models, the median and the largest errors:
-peak draft, peak buff, worst connection envelope, the rms of all envelopes, the
-worst energy term (the measures of scripts/bench_table.py), and the draft-gear
-dissipation's own error (the energy measure reads a term that small against a
-thousandth of the largest one).
+One run's worst envelope and peak buff are single draws of poorly conditioned
+quantities (docs/integration.md, "Draws"). This script runs the first SEGMENT_S
+seconds of studies/tdeas_case/trip.toml, with the recorded controls of the default
+run replayed, as DRAWS draws: the C80 wagons 1e-5 k heavier, k = 0 to DRAWS - 1. Each
+draw has a reference (rosenbrock2 at 0.01 kN and 1e-6 m/s, cached in
+BUILD_DIR/bench_cache and shared with scripts/bench.sh), and every setting asked for
+runs on every draw. It prints the median steps, then the medians of the draws
+against the references' medians: peak draft, peak buff, worst connection envelope,
+the rms of all envelopes, the worst energy term (the measures of
+scripts/bench_table.py) and the draft-gear dissipation's own error (the energy
+measure reads a term that small against a thousandth of the largest one). Then what
+one draw is off against the references' medians (the median over the draws), for
+the peak buff and the worst envelope, and the same for the references' own draws:
+the floor that the trip's sensitivity sets.
 
-Usage: tolerance_ensemble.py BUILD_DIR [--segment S] [--models K]
+Usage: tolerance_ensemble.py BUILD_DIR [--segment S] [--draws K]
                              [--settings F:R,F:R,...]   (force kN : tolerance_mps)
                              [--set PATH=VALUE ...]     (every run, the references too)
 """
@@ -28,15 +31,15 @@ import tempfile
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_table import (REFERENCE_TOLERANCES, TRIP, Trip, model_mass, prune_cache,  # noqa: E402
-                         reference_path, replayed_segment)
+from bench_table import (REFERENCE_TOLERANCES, TRIP, Trip, draw_mass, ensemble_errors,  # noqa: E402
+                         prune_cache, reference_path, replayed_segment)
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("build")
     ap.add_argument("--segment", type=float, default=600.0, help="simulated seconds (default 600)")
-    ap.add_argument("--models", type=int, default=7, help="models in the ensemble (default 7)")
+    ap.add_argument("--draws", type=int, default=12, help="draws in the ensemble (default 12)")
     ap.add_argument("--settings", default="2:4e-4,1:2e-4,1:1e-4,1:5e-5,0.5:5e-5",
                     help="comma-separated force_tolerance_kN:tolerance_mps pairs")
     ap.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
@@ -46,8 +49,8 @@ def main():
         settings = [(float(f), float(r)) for f, r in (p.split(":") for p in a.settings.split(","))]
     except ValueError:
         sys.exit(f"tolerance_ensemble: --settings {a.settings!r}: expected pairs such as 1:1e-4,0.5:5e-5")
-    if a.models < 1 or any(f <= 0 or r <= 0 for f, r in settings):
-        sys.exit("tolerance_ensemble: --models must be at least 1 and every tolerance positive")
+    if a.draws < 2 or any(f <= 0 or r <= 0 for f, r in settings):
+        sys.exit("tolerance_ensemble: --draws must be at least 2 and every tolerance positive")
     hs = os.path.join(a.build, "haulsim")
     cache = os.path.join(a.build, "bench_cache")
     os.makedirs(cache, exist_ok=True)
@@ -66,38 +69,42 @@ def main():
     def reference(k):  # shared with scripts/bench.sh
         path = reference_path(cache, a.segment, stamp, k)
         if not os.path.exists(path):  # haulsim writes it whole or not at all
-            subprocess.run([hs, "run", TRIP, "-o", path, "-q"] + replay + extra + tight + model_mass(k), check=True,
+            subprocess.run([hs, "run", TRIP, "-o", path, "-q"] + replay + extra + tight + draw_mass(k), check=True,
                            stdout=subprocess.DEVNULL)
         return Trip(path)
 
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
-        print(f"tolerance_ensemble: the references of {a.models} models (cached)...", file=sys.stderr)
-        refs = list(pool.map(reference, range(a.models)))
+        print(f"tolerance_ensemble: the references of {a.draws} draws (cached)...", file=sys.stderr)
+        refs = list(pool.map(reference, range(a.draws)))
 
         def member(job):
             (f, r), k = job
             out = os.path.join(tmp, f"m_{f:g}_{r:g}_{k}.h5")
-            subprocess.run([hs, "run", TRIP, "-o", out, "-q"] + replay + extra + model_mass(k) +
+            subprocess.run([hs, "run", TRIP, "-o", out, "-q"] + replay + extra + draw_mass(k) +
                            ["--set", f"solver.force_tolerance_kN={f!r}", "--set", f"solver.tolerance_mps={r!r}"],
                            check=True, stdout=subprocess.DEVNULL)
             t = Trip(out)
-            d, b, env, en = t.errors(refs[k])
             os.remove(out)
-            return t.steps, d, b, env, t.rms_envelope_error(refs[k]), en, t.dissipation_error(refs[k])
+            return t
 
-        print(f"\ncase-study trip, first {a.segment:g} s, recorded controls replayed; {a.models} models (C80 wagons "
-              f"1e-7 k heavier), each against its own reference; medians over the models, the largest in brackets"
+        floor = ensemble_errors(refs, refs)
+        print(f"\ncase-study trip, first {a.segment:g} s, recorded controls replayed; {a.draws} draws (C80 wagons "
+              f"1e-5 k heavier), each with its own reference; the medians of the draws against the references' "
+              f"medians, then one draw against them (the median over the draws)"
               + (f"; with {' '.join(a.set)}" if a.set else "") + "\n")
-        hdr = (f"{'force kN':>9s} {'tol m/s':>8s} {'steps':>9s} {'peak draft':>18s} {'peak buff':>18s} "
-               f"{'worst envelope':>18s} {'rms envelopes':>14s} {'energy':>9s} {'gear dissipation':>17s}")
+        hdr = (f"{'force kN':>9s} {'tol m/s':>8s} {'steps':>9s} {'peak draft':>11s} {'peak buff':>10s} "
+               f"{'worst env.':>11s} {'rms env.':>9s} {'energy':>8s} {'gear diss.':>11s} | "
+               f"{'one: buff':>10s} {'one: env.':>10s}")
         print(hdr)
         print("-" * len(hdr))
         for s in settings:
-            e = np.array(list(pool.map(member, [(s, k) for k in range(a.models)])))
-            med, top = np.median(e, axis=0), np.max(e, axis=0)
-            cell = [f"{100 * med[c]:.3f} ({100 * top[c]:.2f}) %" for c in (1, 2, 3)]
-            print(f"{s[0]:9g} {s[1]:8g} {med[0]:9.0f} {cell[0]:>18s} {cell[1]:>18s} {cell[2]:>18s} "
-                  f"{100 * med[4]:12.3f} % {100 * med[5]:7.3f} % {100 * med[6]:15.3f} %", flush=True)
+            draws = list(pool.map(member, [(s, k) for k in range(a.draws)]))
+            e = ensemble_errors(draws, refs)
+            print(f"{s[0]:9g} {s[1]:8g} {np.median([t.steps for t in draws]):9.0f} {100 * e[0]:9.3f} % "
+                  f"{100 * e[1]:8.2f} % {100 * e[2]:9.2f} % {100 * e[3]:7.2f} % {100 * e[4]:6.3f} % "
+                  f"{100 * e[5]:9.3f} % | {100 * e[6]:8.2f} % {100 * e[7]:8.2f} %", flush=True)
+        label = "floor: the references' own draws"
+        print(f"{label:<{hdr.index('|')}s}| {100 * floor[6]:8.2f} % {100 * floor[7]:8.2f} %")
 
 
 if __name__ == "__main__":

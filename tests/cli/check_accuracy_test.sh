@@ -23,8 +23,8 @@ SC="$SRC/studies/emergency_stop/dp.toml"
 rc=$?
 [ $rc -eq 0 ] && pass "exit 0" || { bad "exit $rc"; cat "$TMP/out.txt" "$TMP/err.txt"; exit 1; }
 cat "$TMP/out.txt"
-for row in "tolerances / 1 (as set)" "tolerances / 4 " "tolerances / 16 = reference" "reference, wagons 1e-06 heavier" \
-           "as set, wagons 1e-06 heavier"; do
+for row in "tolerances / 1 (as set)" "tolerances / 4 " "tolerances / 16 = reference" "reference, wagons 1e-05 heavier" \
+           "as set, wagons 1e-05 heavier"; do
   grep -qF "$row" "$TMP/out.txt" && pass "row: $row" || bad "no row '$row'"
 done
 for f in level0 level1 level2 floor moved; do
@@ -109,6 +109,13 @@ if line is None:
 want = f"peak draft {np.median(errs):.3f} % ({max(errs):.3f} %)"
 if want not in line:
     print(f"FAIL: '{want}' not in: {line}"); sys.exit(1)
+# the median trip: each peak the median over the models, against the references' median
+mt = np.median([summary(r)[0] for r, _f in pairs])
+mr = np.median([summary(f)[0] for _r, f in pairs])
+mline = next((l for l in out.splitlines() if l.startswith("The models' median trip against")), None)
+mwant = f"peak draft {100 * abs(mt - mr) / mr:.3f} %"
+if mline is None or mwant not in mline:
+    print(f"FAIL: '{mwant}' not in the median trip's line: {mline}"); sys.exit(1)
 if not any(l.startswith("The models' references against the first one's") for l in out.splitlines()):
     print("FAIL: no line on the models' references"); sys.exit(1)
 print(f"ok: the models' line matches the files ({want})")
