@@ -67,7 +67,7 @@ Errors Against(const TripResult& r, const TripResult& ref) {
 }
 
 // The median of one error over the ensemble (the models of the ensemble differ
-// only in the wagons' mass, by parts in 10^7).
+// only in the wagons' mass, by parts in 10^5).
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const std::size_t n = v.size();
@@ -79,15 +79,16 @@ void CheckConvergence(ErrorEstimate estimate) {
   // Single connections' envelopes are sensitive to the slack gaps at the run-in,
   // and so to perturbations far below any tolerance: one model alone shows the
   // conditioning of the case as much as the solver's error. So every figure is
-  // taken over an ensemble of seven models whose wagons are 1e-7 k heavier
-  // (k = 0..6, 10 g in 100 t at most), each against its own reference, and the
-  // assertions read its medians.
+  // taken over an ensemble of seven models whose wagons are 1e-5 k heavier
+  // (k = 0..6, 1 kg in 100 t per step of k), each against its own reference, and the
+  // assertions read its medians. (Steps of 1e-7 k, used before, left the solver's
+  // steps nearly alike from model to model, so its draws repeated one outcome.)
   const std::vector<double> tolerances_kN = {8.0, 4.0, 2.0, 1.0, 0.5, 0.25, 0.125, 0.0625};
   const int ensemble = 7;
   std::vector<std::vector<Errors>> errs(tolerances_kN.size());  // [tolerance][model]
   Errors floor;
   for (int k = 0; k < ensemble; ++k) {
-    const double scale = 1.0 + 1e-7 * k;
+    const double scale = 1.0 + 1e-5 * k;
     auto model = [&](double tol_N) {
       TrainModel m = RunInModel(tol_N);
       m.solver.error_estimate = estimate;
