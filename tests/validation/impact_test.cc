@@ -62,6 +62,48 @@ TEST(Impact, LinearSpringPeakForceMatchesClosedForm) {
   }
 }
 
+// ROS2 on an undamped linear oscillator: with the exact Jacobian one step maps the
+// state through R(h A), R(z) = (1 + (1 - 2 gamma) z + (gamma^2 - 2 gamma + 1/2) z^2) /
+// (1 - gamma z)^2 (Verwer et al. 1999), and A's eigenvalues are +-i w. In the
+// coordinates (w delta, d delta/dt) R(h A) is |R(i w h)| times a rotation, so
+// w^2 delta^2 + (d delta/dt)^2 shrinks by |R(i w h)|^2 every step, exactly. With
+// gamma = 1 + 1/sqrt(2) that is 1 - 8.49 (w h)^4 + ...: the scheme's damping of
+// coupler oscillations (docs/performance.md, item 13). The pair's centre of mass
+// moves uniformly and the spring's Jacobian is exact, so nothing else is in it.
+TEST(Impact, Ros2DampsALinearOscillatorByItsStabilityFunction) {
+  const double k = 2.0e7, mass = 93e3, v0 = units::KmhToMps(6.0);
+  const double w = std::sqrt(k / (mass * mass / (mass + mass)));
+  const double g = 1.0 + 1.0 / std::sqrt(2.0), a = 1.0 - 2.0 * g, c = g * g - 2.0 * g + 0.5;
+  for (double h : {2e-3, 5e-3, 1e-2}) {
+    TrainModel m = ImpactModel(v0, LinearSpring(k), mass, false, h);
+    Recorder rec;
+    const TripResult r = RunTrip(m, &rec);
+    ASSERT_EQ(r.status, TripStatus::kTimeLimit) << r.message;
+    const double y = w * h;
+    const double r2 = ((1.0 - c * y * y) * (1.0 - c * y * y) + a * a * y * y) / std::pow(1.0 + g * g * y * y, 2);
+    auto norm2 = [&](std::size_t n) {
+      const double d = rec.delta[n][0], rate = rec.v[n][1] - rec.v[n][0];
+      return w * w * d * d + rate * rate;
+    };
+    // from the second sample on (the struck wagon starts at rest, and its release is an
+    // event of the first step), every sample one step apart
+    const std::size_t n0 = 2;
+    ASSERT_GT(rec.t.size(), n0 + 100);
+    double worst = 0.0;
+    for (std::size_t n = n0 + 1; n < rec.t.size(); ++n) {
+      ASSERT_NEAR(rec.t[n] - rec.t[n - 1], h, 1e-9 * h) << "h=" << h << " sample " << n;
+      const double steps = static_cast<double>(n - n0);
+      worst = std::max(worst, std::abs(norm2(n) / norm2(n0) - std::pow(r2, steps)));
+    }
+    EXPECT_LT(worst, 1e-9) << "h=" << h;
+    // the damping is real: over the run the amplitude falls measurably, more at a longer step
+    const double left = std::sqrt(norm2(rec.t.size() - 1) / norm2(n0));
+    std::printf("h=%g s, w h=%.4f: |R(i w h)| = %.7f, amplitude left after %zu steps %.4f\n", h, y, std::sqrt(r2),
+                rec.t.size() - 1 - n0, left);
+    EXPECT_LT(left, 1.0 - 1e-3);
+  }
+}
+
 TEST(Impact, ImprovedSmoothingPeakAtLeastTraditional) {
   for (double v_kmh : {5.0, 6.0, 7.0}) {
     DraftGearParams improved, traditional;
