@@ -27,7 +27,9 @@ medians and the largest errors over the M models are printed, each model against
 own reference; then the median trip of the models (each peak, envelope and energy
 term the median over them) against the references' median trip, which is what the
 tolerance leaves once the draws' scatter is taken out; and how far the models'
-references lie from the first one's: the trip's own conditioning.
+references lie from the first one's: the trip's own conditioning. (Model 1 is the
+perturbed twin and its reference the floor, and --spread's twins are the models: each
+such run is made once.)
 
 Printed for every run: its steps and wall time; the peak draft and buff forces; and
 against the reference the errors of those peaks, of the worst connection's force
@@ -178,12 +180,22 @@ def main(argv=None):
                 jobs.append((f"model{k}_ref", os.path.join(tmp, f"model{k}_ref.h5"), tightened(ref_k) + model))
                 jobs.append((f"model{k}", os.path.join(tmp, f"model{k}.h5"), model))
 
+        # runs asked for twice (the floor is model 1's reference, the twin is model 1,
+        # --spread's twins are the models) are run once; the others are linked to it
+        first_of = {}
+        for label, path, extra in jobs:
+            first_of.setdefault(tuple(extra), (label, path))
         walls = {0: wall0}
         with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as ex:
             futs = {ex.submit(run_haulsim, [a.haulsim, "run", a.scenario, "-o", path, "-q"] + sets + replay + extra):
-                    label for label, path, extra in jobs}
+                    label for label, path, extra in jobs if first_of[tuple(extra)][0] == label}
             for fut in concurrent.futures.as_completed(futs):
                 walls[futs[fut]] = fut.result()[0]
+        for label, path, extra in jobs:
+            same, same_path = first_of[tuple(extra)]
+            if same != label:
+                os.link(same_path, path)
+                walls[label] = walls[same]
 
         trips = {0: bench_table.Trip(first)}
         for label, path, _ in jobs:
