@@ -10,19 +10,20 @@ practice of LTD codes. Rows:
     simulated seconds, with the recorded controls of the default run replayed, so
     the solvers differ only in their integration: the default solver, RK4 at 1 ms,
     and the reference (rosenbrock2 at 0.01 kN and 1e-6 m/s, cached in
-    build/bench_cache), with the floor: the reference recomputed with every wagon
-    1e-6 heavier;
+    build/bench_cache), with the floor: the reference recomputed with the C80 wagons
+    1e-5 heavier;
   - the default's accuracy over an ensemble of draws (wagons 1e-5 k heavier), each
     with a reference of its own: the medians of the draws against the references'
     medians, and one draw against them;
   - the whole trip with the default solver (wall time), against a reference with
     tolerances 16 times tighter replaying its controls, and that reference's floor;
+    then over WHOLE_DRAWS draws, the median trip against the references' median trip;
   - sweep throughput with 1 and 2 threads, and the parallel efficiency;
   - a sweep of 8 whole trips on 2 threads, and the time 1,000 would take at its rate,
     with the default tolerances and with 2 kN and 4e-4 m/s;
   - peak resident memory of a 1,000-run and a 10,000-run scalar sweep.
 
-Usage: bench_table.py BUILD_DIR [--runs N] [--segment S] [--quick] [--ensemble K]
+Usage: bench_table.py BUILD_DIR [--runs N] [--segment S] [--quick] [--ensemble K] [--whole-draws K]
 """
 import argparse
 import os
@@ -208,9 +209,13 @@ def main():
     ap.add_argument("--runs", type=int, default=3, help="repeats for each median (default 3)")
     ap.add_argument("--segment", type=float, default=600.0, help="simulated seconds of the trip segment (default 600)")
     ap.add_argument("--quick", action="store_true", help="skip the whole trip and the 10,000-run memory sweep")
+    ap.add_argument("--whole-draws", type=int, default=4,
+                    help="draws of the whole trip for its median trip (default 4; 1 for none)")
     ap.add_argument("--ensemble", type=int, default=7,
                     help="draws for the default's accuracy medians (default 7; 1 for the first draw alone)")
     a = ap.parse_args()
+    if a.whole_draws < 1 or a.ensemble < 1 or a.runs < 1:
+        ap.error("--runs, --ensemble and --whole-draws: allowed: 1 or more")
     hs = os.path.join(a.build, "haulsim")
     cache = os.path.join(a.build, "bench_cache")
     os.makedirs(cache, exist_ok=True)
@@ -220,18 +225,19 @@ def main():
     replay = replayed_segment(hs, tmp, a.segment)
 
     # reference: tolerances 100 times tighter than the default (cached by segment
-    # length and binary time); and the same with every wagon 1e-6 heavier (100 g in
-    # 100 t), whose difference from the reference is the floor below which no
-    # solver's error means anything: the conditioning of the trip itself
+    # length and binary time); and the same with the C80 wagons 1e-5 heavier (1 kg in
+    # 100 t: the ensemble's draw 1, shared with it), whose difference from the
+    # reference is the floor below which no solver's error means anything: the
+    # conditioning of the trip itself
     stamp = int(os.path.getmtime(hs))
     freed = prune_cache(cache, stamp)
     if freed:
         print(f"bench: removed {freed / 2**20:.0f} MiB of earlier binaries' references from {cache}", file=sys.stderr)
     tight = REFERENCE_TOLERANCES
     refs = {}
-    for name, extra in (("reference", []), ("perturbed", ["--set", "vehicle_types.C80.mass_t=100.0001"])):
-        path = (reference_path(cache, a.segment, stamp) if name == "reference" else
-                os.path.join(cache, f"{name}_{a.segment:g}s_{stamp}.h5"))
+    for name, k in (("reference", 0), ("perturbed", 1)):
+        extra = draw_mass(k)
+        path = reference_path(cache, a.segment, stamp, k)
         if not os.path.exists(path):
             print(f"bench: computing the {name} for {a.segment:g} s (once)...", file=sys.stderr)
             run([hs, "run", TRIP, "-o", path, "-q"] + replay + tight + extra)
@@ -271,11 +277,11 @@ def main():
               f"{t.steps * t.n / wall:12.3e} {pct(d):>11s} {pct(b):>11s} {pct(env):>11s} {pct(en):>10s}")
     d, b, env, en = refs["perturbed"].errors(ref)
     print(f"{'reference (0.01 kN, 1e-6 m/s)':34s} {'':8s} {'':12s} {'':8s} {ref.steps:9d}")
-    print(f"{'floor: reference, wagons +1e-6':34s} {'':8s} {'':12s} {'':8s} {refs['perturbed'].steps:9d} {'':12s} "
+    print(f"{'floor: reference, wagons +1e-5':34s} {'':8s} {'':12s} {'':8s} {refs['perturbed'].steps:9d} {'':12s} "
           f"{pct(d):>11s} {pct(b):>11s} {pct(env):>11s} {pct(en):>10s}")
     print("  errors against the reference: peak draft and buff force, the worst connection's force envelope"
           " (relative to that connection's peak), the worst energy term; the floor row is the reference\n"
-          "  recomputed with every wagon 1e-6 heavier: differences of that size are the trip's own sensitivity\n"
+          "  recomputed with the C80 wagons 1e-5 heavier: differences of that size are the trip's own sensitivity\n"
           "  vs RK4: the median of the runs' back-to-back ratios (" +
           ", ".join(f"{rk / w:.1f}x" for w, rk in zip(seg_walls[0], seg_walls[1])) + ")\n"
           "  kernels one by one (HAULSIM_KERNELS=scalar, as on a processor without AVX2): the default's results to the"
@@ -339,19 +345,25 @@ def main():
         whole_replay = ["--set", "driving.mode=schedule", "--set", f'driving.schedule_file="{whole_ctl}"']
         tight16 = ["--set", "solver.force_tolerance_kN=0.0625", "--set", "solver.tolerance_mps=6.25e-6",
                    "--set", "solver.relative_tolerance=6.25e-6"]
-        pending, whole_refs = [], {}
-        for name, extra in (("reference", []), ("perturbed", ["--set", "vehicle_types.C80.mass_t=100.0001"])):
-            path = os.path.join(cache, f"whole_{name}_{stamp}.h5")
-            whole_refs[name] = path
+        # the references of the whole trip's draws (draw 1, the C80 wagons 1e-5 heavier,
+        # is the floor), two at a time, before any timing below
+        whole_refs, pending = [], []
+        for k in range(max(2, a.whole_draws)):
+            path = os.path.join(cache, f"whole_reference{f'_draw{k}' if k else ''}_{stamp}.h5")
+            whole_refs.append(path)
             if not os.path.exists(path):  # haulsim writes it whole or not at all
-                print(f"bench: computing the whole trip's {name} (once)...", file=sys.stderr)
-                pending.append(subprocess.Popen([hs, "run", TRIP, "-o", path, "-q"] + whole_replay + tight16 + extra,
-                                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True))
-        for proc in pending:  # the two references side by side, before any timing below
-            _out, err = proc.communicate()
-            if proc.returncode != 0:
-                sys.exit(f"bench: the whole trip's reference exited {proc.returncode}:\n{err[-2000:]}")
-        wref, wpert = Trip(whole_refs["reference"]), Trip(whole_refs["perturbed"])
+                print(f"bench: computing the whole trip's reference {k} (once)...", file=sys.stderr)
+                pending.append(subprocess.Popen([hs, "run", TRIP, "-o", path, "-q"] + whole_replay + tight16 +
+                                                draw_mass(k), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                                text=True))
+            if len(pending) == 2 or (pending and k == max(2, a.whole_draws) - 1):
+                for proc in pending:
+                    _out, err = proc.communicate()
+                    if proc.returncode != 0:
+                        sys.exit(f"bench: a whole-trip reference exited {proc.returncode}:\n{err[-2000:]}")
+                pending = []
+        wrefs = [Trip(p) for p in whole_refs]
+        wref, wpert = wrefs[0], wrefs[1]
         med = statistics.median(walls)
         print(f"\nwhole case-study trip, default solver: median {med:.2f} s wall "
               f"for {whole.time:.0f} s simulated ({whole.steps} steps, {whole.time / med:.0f}x real time, "
@@ -360,8 +372,21 @@ def main():
         fd, fb, fenv, fen = wpert.errors(wref)
         print(f"  against a reference 16 times tighter ({wref.steps} steps, its controls replayed): peak draft "
               f"{pct(d)}, peak buff {pct(b)}, worst envelope {pct(env)}, energy {pct(en)}\n"
-              f"  floor (that reference, wagons +1e-6): peak draft {pct(fd)}, peak buff {pct(fb)}, "
+              f"  floor (that reference, C80 wagons +1e-5): peak draft {pct(fd)}, peak buff {pct(fb)}, "
               f"worst envelope {pct(fenv)}, energy {pct(fen)}")
+        if a.whole_draws > 1:
+            wdraws = [whole]
+            for k in range(1, a.whole_draws):
+                out = os.path.join(tmp, f"whole_draw{k}.h5")
+                run([hs, "run", TRIP, "-o", out, "-q"] + whole_replay + draw_mass(k))
+                wdraws.append(Trip(out))
+            e = ensemble_errors(wdraws, wrefs[:a.whole_draws])
+            floor = ensemble_errors(wrefs[:a.whole_draws], wrefs[:a.whole_draws])
+            print(f"  over {a.whole_draws} draws (C80 wagons 1e-5 k heavier), the median trip against the references' "
+                  f"median trip: peak draft {pct(e[0])}, peak buff {pct(e[1])}, worst envelope {pct(e[2])}, rms of "
+                  f"the envelopes {pct(e[3])}, energy {pct(e[4])}, draft-gear dissipation {pct(e[5])}; one draw: peak "
+                  f"buff {pct(e[6])}, worst envelope {pct(e[7])}; the references' own draws: {pct(floor[6])} and "
+                  f"{pct(floor[7])}")
 
     # sweep throughput with 1 and 2 threads
     study = os.path.join(tmp, "threads.toml")
