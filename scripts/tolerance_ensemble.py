@@ -19,11 +19,13 @@ the floor that the trip's sensitivity sets.
 Usage: tolerance_ensemble.py BUILD_DIR [--segment S] [--draws K]
                              [--settings F:R,F:R,...]   (force kN : tolerance_mps)
                              [--set PATH=VALUE ...]     (every run, the references too)
+                             [--keep DIR]               (keep the draws' trip files there)
 """
 import hashlib
 import argparse
 import concurrent.futures
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -42,6 +44,8 @@ def main():
     ap.add_argument("--draws", type=int, default=12, help="draws in the ensemble (default 12)")
     ap.add_argument("--settings", default="2:4e-4,1:2e-4,1:1e-4,1:5e-5,0.5:5e-5",
                     help="comma-separated force_tolerance_kN:tolerance_mps pairs")
+    ap.add_argument("--keep", metavar="DIR",
+                    help="keep every draw's trip file in DIR (a new directory), as m_F_R_K.h5")
     ap.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                     help="a scenario value for every run, the references too, as for haulsim run (repeatable)")
     a = ap.parse_args()
@@ -52,6 +56,12 @@ def main():
     if a.draws < 2 or any(f <= 0 or r <= 0 for f, r in settings):
         sys.exit("tolerance_ensemble: --draws must be at least 2 and every tolerance positive")
     hs = os.path.join(a.build, "haulsim")
+    if not os.path.isfile(hs):
+        sys.exit(f"tolerance_ensemble: {hs}: no such file (build first: scripts/setup.sh, or cmake --build build)")
+    if a.keep:
+        if os.path.exists(a.keep):
+            sys.exit(f"tolerance_ensemble: --keep {a.keep}: already exists (allowed: a new directory)")
+        os.makedirs(a.keep)
     cache = os.path.join(a.build, "bench_cache")
     os.makedirs(cache, exist_ok=True)
     tmp = tempfile.mkdtemp(prefix="haulsim_tolerance.")
@@ -84,7 +94,10 @@ def main():
                            ["--set", f"solver.force_tolerance_kN={f!r}", "--set", f"solver.tolerance_mps={r!r}"],
                            check=True, stdout=subprocess.DEVNULL)
             t = Trip(out)
-            os.remove(out)
+            if a.keep:
+                shutil.move(out, os.path.join(a.keep, os.path.basename(out)))
+            else:
+                os.remove(out)
             return t
 
         floor = ensemble_errors(refs, refs)

@@ -1,0 +1,95 @@
+#!/usr/bin/env bash
+# scripts/tolerance_ensemble.py on a short segment of the case-study trip: its table,
+# the draws' references it caches (each draw's wagons heavier than the one before),
+# the floor line recomputed here from those references, and the refusals.
+# Usage: tolerance_ensemble_test.sh HAULSIM SOURCE_DIR
+set -uo pipefail
+HS=$1
+SRC=$2
+PY=/usr/bin/python3
+if ! "$PY" -c "import h5py, numpy" 2>/dev/null; then
+  echo "SKIP: $PY lacks h5py or numpy"; exit 0
+fi
+fail=0
+pass() { echo "ok: $1"; }
+bad() { echo "FAIL: $1"; fail=1; }
+TMP=$(mktemp -d); trap 'rm -rf "$TMP"' EXIT
+TE="$SRC/scripts/tolerance_ensemble.py"
+# a build directory of its own, so that the cached references land in TMP
+mkdir -p "$TMP/build" && ln -s "$(readlink -f "$HS")" "$TMP/build/haulsim"
+
+"$PY" "$TE" "$TMP/build" --segment 40 --draws 3 --settings 2:4e-4,1:1e-4 --keep "$TMP/keep" > "$TMP/out.txt" \
+  2> "$TMP/err.txt"
+rc=$?
+[ $rc -eq 0 ] && pass "exit 0" || { bad "exit $rc"; cat "$TMP/out.txt" "$TMP/err.txt"; exit 1; }
+cat "$TMP/out.txt"
+"$PY" - "$TMP/build/bench_cache" "$TMP/out.txt" "$TMP/keep" << 'PYEOF' || fail=1
+import glob, re, sys
+import h5py, numpy as np
+cache, out, keep = sys.argv[1], open(sys.argv[2]).read(), sys.argv[3]
+ok = True
+for f, r in (("2", "0.0004"), ("1", "0.0001")):
+    if not re.search(rf"^\s+{f}\s+{r}\s+\d+\s", out, re.M):
+        print(f"FAIL: no row for {f} kN, {r} m/s"); ok = False
+refs = sorted(glob.glob(f"{cache}/reference_40s*.h5"))
+if len(refs) != 3:
+    print(f"FAIL: {len(refs)} cached references, expected 3: {refs}"); sys.exit(1)
+by_draw = {}
+for p in refs:
+    m = re.search(r"_draw(\d+)_", p)
+    by_draw[int(m.group(1)) if m else 0] = p
+masses = [h5py.File(by_draw[k])["train/mass"][:] for k in range(3)]
+if not (np.all(masses[1] >= masses[0]) and np.any(masses[1] > masses[0]) and np.all(masses[2] >= masses[1])
+        and np.any(masses[2] > masses[1])):
+    print("FAIL: the draws' wagons are not heavier one after the other"); ok = False
+step = np.max(masses[1] / masses[0]) - 1.0
+if not 0.5e-5 < step < 2e-5:
+    print(f"FAIL: draw 1's wagons are {step:.3g} heavier, expected 1e-5"); ok = False
+# the floor: each reference's peak buff against the references' median, the median of those
+buff = np.array([float(h5py.File(by_draw[k])["summary/max_buff_force"][()]) for k in range(3)])
+med = np.median(buff)
+want = 100 * np.median(np.abs(buff - med) / max(med, 1e3))
+# and each reference's worst envelope against the median envelopes (relative to that
+# connection's median peak), the median of those
+emax = np.array([h5py.File(by_draw[k])["envelopes/connection_max_force"][:] for k in range(3)])
+emin = np.array([h5py.File(by_draw[k])["envelopes/connection_min_force"][:] for k in range(3)])
+mx, mn = np.median(emax, 0), np.median(emin, 0)
+scale = np.maximum(np.maximum(np.abs(mx), np.abs(mn)), 1.0)
+worst = np.max(np.maximum(np.abs(emax - mx), np.abs(emin - mn)) / scale, axis=1)
+want_env = 100 * np.median(worst)
+line = next((l for l in out.splitlines() if l.startswith("floor: the references' own draws")), None)
+if line is None or not line.rstrip().endswith(f"{want:8.2f} % {want_env:8.2f} %"):
+    print(f"FAIL: floor line {line!r} lacks the recomputed figures {want:.2f} % and {want_env:.2f} %"); ok = False
+# the 1 kN row from the kept draws: the median steps, and the median trip's peak buff
+# against the references' median trip
+draws = [h5py.File(f"{keep}/m_1_0.0001_{k}.h5")["summary"] for k in range(3)]
+steps = int(np.median([d["steps"][()] for d in draws]))
+dbuff = np.median([float(d["max_buff_force"][()]) for d in draws])
+# and its worst envelope: each connection's median envelopes against the references'
+files = [h5py.File(f"{keep}/m_1_0.0001_{k}.h5") for k in range(3)]
+dmx = np.median([f["envelopes/connection_max_force"][:] for f in files], 0)
+dmn = np.median([f["envelopes/connection_min_force"][:] for f in files], 0)
+env = 100 * np.max(np.maximum(np.abs(dmx - mx), np.abs(dmn - mn)) / scale)
+row = next((l for l in out.splitlines() if re.match(r"^\s+1\s+0.0001\s", l)), "")
+cells = row.split()
+want_row = (steps, f"{100 * abs(dbuff - med) / max(med, 1e3):.2f}", f"{env:.2f}")
+if len(cells) < 9 or (int(cells[2]), cells[5], cells[7]) != want_row:
+    print(f"FAIL: the 1 kN row {row!r}: expected steps, peak buff and worst envelope {want_row}"); ok = False
+print("ok: rows, cached draws, the 1 kN row and the floor line match the files" if ok else "")
+sys.exit(0 if ok else 1)
+PYEOF
+
+# refusals: non-zero exit, naming what is wrong
+"$PY" "$TE" "$TMP/build" --keep "$TMP/keep" > /dev/null 2> "$TMP/e3.txt"; rc=$?
+[ $rc -ne 0 ] && grep -q "already exists" "$TMP/e3.txt" && pass "--keep of an existing directory refused" \
+  || { bad "--keep existing: exit $rc"; cat "$TMP/e3.txt"; }
+"$PY" "$TE" "$TMP/nobuild" > /dev/null 2> "$TMP/e4.txt"; rc=$?
+[ $rc -ne 0 ] && grep -q "nobuild/haulsim: no such file" "$TMP/e4.txt" && pass "a build directory without haulsim" \
+  || { bad "no haulsim: exit $rc"; cat "$TMP/e4.txt"; }
+"$PY" "$TE" "$TMP/build" --draws 1 > /dev/null 2> "$TMP/e1.txt"; rc=$?
+[ $rc -ne 0 ] && grep -q -- "--draws" "$TMP/e1.txt" && pass "--draws 1 refused (exit $rc)" \
+  || { bad "--draws 1: exit $rc"; cat "$TMP/e1.txt"; }
+"$PY" "$TE" "$TMP/build" --settings 1:x > /dev/null 2> "$TMP/e2.txt"; rc=$?
+[ $rc -ne 0 ] && grep -q -- "--settings '1:x'" "$TMP/e2.txt" && pass "--settings 1:x refused (exit $rc)" \
+  || { bad "--settings 1:x: exit $rc"; cat "$TMP/e2.txt"; }
+exit $fail
