@@ -6,16 +6,8 @@
 # naming what is wrong).
 # Usage: check_accuracy_test.sh HAULSIM SOURCE_DIR
 set -uo pipefail
-HS=$1
-SRC=$2
-PY=/usr/bin/python3
-if ! "$PY" -c "import h5py, numpy, tomllib" 2>/dev/null; then
-  echo "SKIP: $PY lacks h5py, numpy or tomllib"; exit 0
-fi
-fail=0
-pass() { echo "ok: $1"; }
-bad() { echo "FAIL: $1"; fail=1; }
-TMP=$(mktemp -d); trap 'rm -rf "$TMP"' EXIT
+source "$(dirname "$0")/lib.sh"
+cli_setup "$1" "$2" h5py numpy tomllib
 CA="$SRC/scripts/check_accuracy.py"
 SC="$SRC/studies/emergency_stop/dp.toml"
 

@@ -6,14 +6,8 @@
 # provenance attributes. (On a processor without AVX2 both runs take the scalar code.)
 # Usage: kernels_test.sh HAULSIM SOURCE_DIR
 set -uo pipefail
-HS=$1
-SRC=$2
-PY=/usr/bin/python3
-if ! "$PY" -c "import h5py, numpy" 2>/dev/null; then
-  echo "SKIP: $PY lacks h5py or numpy"; exit 0
-fi
-fail=0
-TMP=$(mktemp -d); trap 'rm -rf "$TMP"' EXIT
+source "$(dirname "$0")/lib.sh"
+cli_setup "$1" "$2" h5py numpy
 cases=("emergency_stop/dp.toml" "tdeas_case/trip.toml --set solver.max_time_s=120")
 for k in "${!cases[@]}"; do
   read -r -a args <<< "${cases[$k]}"

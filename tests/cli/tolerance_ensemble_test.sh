@@ -4,16 +4,8 @@
 # the floor line recomputed here from those references, and the refusals.
 # Usage: tolerance_ensemble_test.sh HAULSIM SOURCE_DIR
 set -uo pipefail
-HS=$1
-SRC=$2
-PY=/usr/bin/python3
-if ! "$PY" -c "import h5py, numpy" 2>/dev/null; then
-  echo "SKIP: $PY lacks h5py or numpy"; exit 0
-fi
-fail=0
-pass() { echo "ok: $1"; }
-bad() { echo "FAIL: $1"; fail=1; }
-TMP=$(mktemp -d); trap 'rm -rf "$TMP"' EXIT
+source "$(dirname "$0")/lib.sh"
+cli_setup "$1" "$2" h5py numpy
 TE="$SRC/scripts/tolerance_ensemble.py"
 # a build directory of its own, so that the cached references land in TMP
 mkdir -p "$TMP/build" && ln -s "$(readlink -f "$HS")" "$TMP/build/haulsim"
