@@ -42,6 +42,22 @@ ROOT = os.path.dirname(HERE)
 TRIP = os.path.join(ROOT, "studies", "tdeas_case", "trip.toml")
 
 
+def compute_missing(jobs, what):
+    """Runs the commands of JOBS, a list of (path, haulsim command writing path), whose
+    path does not exist yet, two at a time; says WHAT once if there are any. haulsim
+    writes a file whole or not at all, so a path that exists is a finished one."""
+    todo = [(path, cmd) for path, cmd in jobs if not os.path.exists(path)]
+    if todo:
+        print(f"bench: computing {what} (once)...", file=sys.stderr)
+    for i in range(0, len(todo), 2):
+        procs = [subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                 for _path, cmd in todo[i:i + 2]]
+        for proc in procs:
+            _out, err = proc.communicate()
+            if proc.returncode != 0:
+                sys.exit(f"bench: {what}: a run exited {proc.returncode}:\n{err[-2000:]}")
+
+
 def run(cmd, **kw):
     t0 = time.perf_counter()
     p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
@@ -296,23 +312,9 @@ def main():
     # compared, and one draw against the references' medians
     if a.ensemble > 1:
         draws, refs_k = [cases[0][2]], [ref]
-        pending, ref_paths, told = [], [], False
-        for k in range(1, a.ensemble):
-            mass = draw_mass(k)
-            path = reference_path(cache, a.segment, stamp, k)
-            ref_paths.append((path, mass))
-            if not os.path.exists(path):
-                if not told:
-                    print(f"bench: computing the references of {a.ensemble - 1} more draws (once)...", file=sys.stderr)
-                    told = True
-                pending.append(subprocess.Popen([hs, "run", TRIP, "-o", path, "-q"] + replay + tight + mass,
-                                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True))
-            if len(pending) == 2 or (pending and k == a.ensemble - 1):
-                for proc in pending:
-                    _out, err = proc.communicate()
-                    if proc.returncode != 0:
-                        sys.exit(f"bench: a draw's reference exited {proc.returncode}:\n{err[-2000:]}")
-                pending = []
+        ref_paths = [(reference_path(cache, a.segment, stamp, k), draw_mass(k)) for k in range(1, a.ensemble)]
+        compute_missing([(path, [hs, "run", TRIP, "-o", path, "-q"] + replay + tight + mass)
+                         for path, mass in ref_paths], f"the references of {a.ensemble - 1} more draws")
         for k, (path, mass) in enumerate(ref_paths, start=1):
             out = os.path.join(tmp, f"draw{k}.h5")
             run([hs, "run", TRIP, "-o", out, "-q"] + replay + mass)
@@ -347,21 +349,10 @@ def main():
                    "--set", "solver.relative_tolerance=6.25e-6"]
         # the references of the whole trip's draws (draw 1, the C80 wagons 1e-5 heavier,
         # is the floor), two at a time, before any timing below
-        whole_refs, pending = [], []
-        for k in range(max(2, a.whole_draws)):
-            path = os.path.join(cache, f"whole_reference{f'_draw{k}' if k else ''}_{stamp}.h5")
-            whole_refs.append(path)
-            if not os.path.exists(path):  # haulsim writes it whole or not at all
-                print(f"bench: computing the whole trip's reference {k} (once)...", file=sys.stderr)
-                pending.append(subprocess.Popen([hs, "run", TRIP, "-o", path, "-q"] + whole_replay + tight16 +
-                                                draw_mass(k), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                                text=True))
-            if len(pending) == 2 or (pending and k == max(2, a.whole_draws) - 1):
-                for proc in pending:
-                    _out, err = proc.communicate()
-                    if proc.returncode != 0:
-                        sys.exit(f"bench: a whole-trip reference exited {proc.returncode}:\n{err[-2000:]}")
-                pending = []
+        whole_refs = [os.path.join(cache, f"whole_reference{f'_draw{k}' if k else ''}_{stamp}.h5")
+                      for k in range(max(2, a.whole_draws))]
+        compute_missing([(path, [hs, "run", TRIP, "-o", path, "-q"] + whole_replay + tight16 + draw_mass(k))
+                         for k, path in enumerate(whole_refs)], "the whole trip's references")
         wrefs = [Trip(p) for p in whole_refs]
         wref, wpert = wrefs[0], wrefs[1]
         med = statistics.median(walls)
