@@ -60,8 +60,7 @@ import bench_table  # noqa: E402  (Trip and its error measures)
 
 PROG = "check_accuracy.py"
 TOLERANCES = ("force_tolerance_kN", "tolerance_mps", "relative_tolerance")
-PERTURBATION = bench_table.DRAW_STEP  # 1e-5: the floor, the twin and --spread
-MODEL_PERTURBATION = bench_table.DRAW_STEP  # between the models of --models
+PERTURBATION = bench_table.DRAW_STEP  # 1e-5 a step: the floor, the twin, --spread and --models
 
 
 class Failure(Exception):
@@ -164,10 +163,10 @@ def main(argv=None):
         wagon_mass_t = {t: float(m) for t in wagon_types(first)
                         if (m := cfg.get("vehicle_types", {}).get(t, {}).get("mass_t")) is not None}
 
-        def perturbed(k, size=PERTURBATION):
-            """Every wagon type k size heavier ([] when the scenario has none)."""
+        def perturbed(k):
+            """Every wagon type k PERTURBATION heavier ([] when the scenario has none)."""
             return [x for t, m in wagon_mass_t.items()
-                    for x in ("--set", f"vehicle_types.{t}.mass_t={m * (1.0 + k * size):.17g}")]
+                    for x in ("--set", f"vehicle_types.{t}.mass_t={m * (1.0 + k * PERTURBATION):.17g}")]
 
         pert = perturbed(1)
         if pert:
@@ -176,7 +175,7 @@ def main(argv=None):
             for k in range(2, a.spread + 1):
                 jobs.append((f"moved{k}", os.path.join(tmp, f"moved{k}.h5"), perturbed(k)))
             for k in range(1, a.models):
-                model = perturbed(k, MODEL_PERTURBATION)
+                model = perturbed(k)
                 jobs.append((f"model{k}_ref", os.path.join(tmp, f"model{k}_ref.h5"), tightened(ref_k) + model))
                 jobs.append((f"model{k}", os.path.join(tmp, f"model{k}.h5"), model))
 
@@ -260,7 +259,7 @@ def main(argv=None):
                 e = np.array([list(t.errors(r)) + [t.rms_envelope_error(r), t.dissipation_error(r)]
                               for t, r in members])
                 med, top = np.median(e, axis=0), np.max(e, axis=0)
-                print(f"Over {a.models} models (every wagon type 0 to {(a.models - 1) * MODEL_PERTURBATION:g} heavier), "
+                print(f"Over {a.models} models (every wagon type 0 to {(a.models - 1) * PERTURBATION:g} heavier), "
                       f"each as set against its own reference, median (largest): peak draft {pct(med[0])} "
                       f"({pct(top[0])}), peak buff {pct(med[1])} ({pct(top[1])}), worst envelope {pct(med[2])} "
                       f"({pct(top[2])}), rms of the envelopes {pct(med[4])} ({pct(top[4])}), energy {pct(med[3])} "
