@@ -130,6 +130,10 @@ class Trip:
 
 
 # the segment's reference: tolerances 100 times tighter than the default
+# the other Rosenbrock scheme (docs/integration.md, "rosenbrock2_midpoint"), at the
+# default tolerances
+MIDPOINT = ["--set", 'solver.scheme="rosenbrock2_midpoint"']
+
 REFERENCE_TOLERANCES = ["--set", "solver.force_tolerance_kN=0.01", "--set", "solver.tolerance_mps=1e-6",
                         "--set", "solver.relative_tolerance=1e-6"]
 
@@ -270,7 +274,8 @@ def main():
                ("RK4, fixed 1 ms (baseline)", ["--set", "solver.scheme=rk4", "--set", "solver.adaptive=false",
                                                "--set", "solver.step_s=0.001", "--set", "solver.min_step_s=1e-6"],
                 None),
-               ("default, kernels one by one", [], scalar_env)]
+               ("default, kernels one by one", [], scalar_env),
+               ("rosenbrock2_midpoint, 1 kN, 1e-4 m/s", MIDPOINT, None)]
     seg_walls = [[] for _ in solvers]
     seg_out = [os.path.join(tmp, f"t{k}.h5") for k in range(len(solvers))]
     for _ in range(a.runs):
@@ -315,12 +320,17 @@ def main():
         ref_paths = [(reference_path(cache, a.segment, stamp, k), draw_mass(k)) for k in range(1, a.ensemble)]
         compute_missing([(path, [hs, "run", TRIP, "-o", path, "-q"] + replay + tight + mass)
                          for path, mass in ref_paths], f"the references of {a.ensemble - 1} more draws")
+        mid_draws = [cases[3][2]]
         for k, (path, mass) in enumerate(ref_paths, start=1):
             out = os.path.join(tmp, f"draw{k}.h5")
             run([hs, "run", TRIP, "-o", out, "-q"] + replay + mass)
             draws.append(Trip(out))
+            out = os.path.join(tmp, f"mid_draw{k}.h5")
+            run([hs, "run", TRIP, "-o", out, "-q"] + replay + mass + MIDPOINT)
+            mid_draws.append(Trip(out))
             refs_k.append(Trip(path))
         e = ensemble_errors(draws, refs_k)
+        em = ensemble_errors(mid_draws, refs_k)
         floor = ensemble_errors(refs_k, refs_k)
         print(f"\ndefault solver over {a.ensemble} draws (C80 wagons 1e-5 k heavier, k = 0 to {a.ensemble - 1}), "
               f"against the references of the same draws:")
@@ -333,6 +343,11 @@ def main():
               f"worst envelope {pct(floor[7])}")
         print("  peak buff, draw by draw: " + ", ".join(f"{t.buff / 1e3:.1f}" for t in draws) + " kN; references: " +
               ", ".join(f"{t.buff / 1e3:.1f}" for t in refs_k) + " kN")
+        print(f"  rosenbrock2_midpoint over the same draws ({statistics.median(t.steps for t in mid_draws):.0f} steps "
+              f"in the median, the default {statistics.median(t.steps for t in draws):.0f}): peak draft {pct(em[0])}, "
+              f"peak buff {pct(em[1])}, worst envelope {pct(em[2])}, rms of the envelopes {pct(em[3])}, energy "
+              f"{pct(em[4])}, draft-gear dissipation {pct(em[5])}; one draw: peak buff {pct(em[6])}, worst envelope "
+              f"{pct(em[7])}")
 
     if not a.quick:
         # the whole trip, recording its controls (a replay is bit-identical to the run),
@@ -378,6 +393,33 @@ def main():
                   f"the envelopes {pct(e[3])}, energy {pct(e[4])}, draft-gear dissipation {pct(e[5])}; one draw: peak "
                   f"buff {pct(e[6])}, worst envelope {pct(e[7])}; the references' own draws: {pct(floor[6])} and "
                   f"{pct(floor[7])}")
+
+        # rosenbrock2_midpoint over the whole trip, replaying the same controls, timed
+        # alternately with the default replaying them (a replay is the default's run to
+        # the bit), and over the same draws
+        walls_d, walls_m = [], []
+        for _ in range(a.runs):
+            w, _p = run([hs, "run", TRIP, "-o", os.path.join(tmp, "whole_replay.h5"), "-q"] + whole_replay)
+            walls_d.append(w)
+            w, _p = run([hs, "run", TRIP, "-o", os.path.join(tmp, "whole_mid.h5"), "-q"] + whole_replay + MIDPOINT)
+            walls_m.append(w)
+        wmid = Trip(os.path.join(tmp, "whole_mid.h5"))
+        d, b, env, en = wmid.errors(wref)
+        print(f"  rosenbrock2_midpoint (1 kN, 1e-4 m/s), the same controls: median {statistics.median(walls_m):.2f} s "
+              f"wall ({wmid.steps} steps), {statistics.median(x / y for x, y in zip(walls_m, walls_d)):.2f} of the "
+              f"default's wall time (back-to-back pairs: " +
+              ", ".join(f"{x / y:.2f}" for x, y in zip(walls_m, walls_d)) + f"); against the reference: peak draft "
+              f"{pct(d)}, peak buff {pct(b)}, worst envelope {pct(env)}, energy {pct(en)}")
+        if a.whole_draws > 1:
+            mdraws = [wmid]
+            for k in range(1, a.whole_draws):
+                out = os.path.join(tmp, f"whole_mid_draw{k}.h5")
+                run([hs, "run", TRIP, "-o", out, "-q"] + whole_replay + draw_mass(k) + MIDPOINT)
+                mdraws.append(Trip(out))
+            e = ensemble_errors(mdraws, wrefs[:a.whole_draws])
+            print(f"  over the same {a.whole_draws} draws, its median trip: peak draft {pct(e[0])}, peak buff "
+                  f"{pct(e[1])}, worst envelope {pct(e[2])}, rms of the envelopes {pct(e[3])}, energy {pct(e[4])}, "
+                  f"draft-gear dissipation {pct(e[5])}; one draw: peak buff {pct(e[6])}, worst envelope {pct(e[7])}")
 
     # sweep throughput with 1 and 2 threads
     study = os.path.join(tmp, "threads.toml")

@@ -19,6 +19,8 @@ the floor that the trip's sensitivity sets.
 Usage: tolerance_ensemble.py BUILD_DIR [--segment S] [--draws K]
                              [--settings F:R,F:R,...]   (force kN : tolerance_mps)
                              [--set PATH=VALUE ...]     (every run, the references too)
+                             [--scheme NAME]            (the draws' solver.scheme; the
+                                                         references stay rosenbrock2)
                              [--keep DIR]               (keep the draws' trip files there)
 """
 import hashlib
@@ -48,6 +50,8 @@ def main():
                     help="keep every draw's trip file in DIR (a new directory), as m_F_R_K.h5")
     ap.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                     help="a scenario value for every run, the references too, as for haulsim run (repeatable)")
+    ap.add_argument("--scheme", choices=("rosenbrock2", "rosenbrock2_midpoint"),
+                    help="the draws' solver.scheme (default: the scenario's); the references are the same either way")
     a = ap.parse_args()
     try:
         settings = [(float(f), float(r)) for f, r in (p.split(":") for p in a.settings.split(","))]
@@ -66,6 +70,7 @@ def main():
     os.makedirs(cache, exist_ok=True)
     tmp = tempfile.mkdtemp(prefix="haulsim_tolerance.")
     extra = [x for v in a.set for x in ("--set", v)]
+    scheme = ["--set", f'solver.scheme="{a.scheme}"'] if a.scheme else []
     replay = replayed_segment(hs, tmp, a.segment, extra)
     tight = REFERENCE_TOLERANCES
     stamp = int(os.path.getmtime(hs))
@@ -90,7 +95,7 @@ def main():
         def member(job):
             (f, r), k = job
             out = os.path.join(tmp, f"m_{f:g}_{r:g}_{k}.h5")
-            subprocess.run([hs, "run", TRIP, "-o", out, "-q"] + replay + extra + draw_mass(k) +
+            subprocess.run([hs, "run", TRIP, "-o", out, "-q"] + replay + extra + draw_mass(k) + scheme +
                            ["--set", f"solver.force_tolerance_kN={f!r}", "--set", f"solver.tolerance_mps={r!r}"],
                            check=True, stdout=subprocess.DEVNULL)
             t = Trip(out)
@@ -104,7 +109,8 @@ def main():
         print(f"\ncase-study trip, first {a.segment:g} s, recorded controls replayed; {a.draws} draws (C80 wagons "
               f"1e-5 k heavier), each with its own reference; the medians of the draws against the references' "
               f"medians, then one draw against them (the median over the draws)"
-              + (f"; with {' '.join(a.set)}" if a.set else "") + "\n")
+              + (f"; with {' '.join(a.set)}" if a.set else "")
+              + (f"; the draws with solver.scheme = {a.scheme}" if a.scheme else "") + "\n")
         hdr = (f"{'force kN':>9s} {'tol m/s':>8s} {'steps':>9s} {'peak draft':>11s} {'peak buff':>10s} "
                f"{'worst env.':>11s} {'rms env.':>9s} {'energy':>8s} {'gear diss.':>11s} | "
                f"{'one: buff':>10s} {'one: env.':>10s}")

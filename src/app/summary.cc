@@ -80,7 +80,7 @@ void PrintTripSummary(std::ostream& os, const TrainModel& m, const TripResult& r
                 big > 0.0 ? std::abs(e.balance_residual) / big : 0.0);
   os << line;
   const double vsteps = static_cast<double>(s.steps) * static_cast<double>(m.n_vehicles());
-  const bool filtered = m.solver.scheme == IntegrationScheme::kRosenbrock2 && m.solver.adaptive &&
+  const bool filtered = IsRosenbrock(m.solver.scheme) && m.solver.adaptive &&
                         m.solver.error_estimate == ErrorEstimate::kFiltered;
   std::snprintf(line, sizeof line, "  solver: %s%s, step %.4g s, %lld steps, %.3f s wall, %.3g vehicle-steps/s\n",
                 SchemeName(m.solver.scheme), filtered ? " (filtered error estimate)" : "", m.solver.step_s,

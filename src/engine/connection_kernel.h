@@ -139,16 +139,16 @@ struct LoopTable {
                       double* rate);
   void (*stage1)(std::size_t n, double gh, double h, const double* x, const double* v, const double* k1v,
                  double* k1x, double* x1, double* v1);
-  void (*stage2_rx)(std::size_t n, const double* v1, const double* k1x, double* k2x);
-  void (*chain_rhs)(std::size_t n, double gh, const double* F, const double* M, const double* K, const double* rx,
-                    const double* k1v, double* f, double* r);
-  void (*errors)(std::size_t n, double h, double gh, const double* k1x, const double* k1v, double* k2x,
-                 const double* k2v, double* ex, double* ev);
+  void (*stage2_rx)(std::size_t n, double a, const double* v1, const double* k1x, double* k2x);
+  void (*chain_rhs)(std::size_t n, double gh, double a, const double* F, const double* M, const double* K,
+                    const double* rx, const double* k1v, double* f, double* r);
+  void (*errors)(std::size_t n, double h, double gh, double c, double w, const double* k1x, const double* k1v,
+                 double* k2x, const double* k2v, double* ex, double* ev);
   void (*filter_rhs)(std::size_t n, double gh, const double* M, const double* K, const double* ex, const double* ev,
                      double* f, double* r);
-  double (*update)(std::size_t n, double h, double gh_filter, double tol_v, double rel, const double* k1x,
-                   const double* k1v, const double* k2x, const double* k2v, double* ex, const double* ev,
-                   double* ratio, double* x_start, double* x, double* v);
+  double (*update)(std::size_t n, double h, double b1, double b2, double gh_filter, double tol_v, double rel,
+                   const double* k1x, const double* k1v, const double* k2x, const double* k2v, double* ex,
+                   const double* ev, double* ratio, double* x_start, double* x, double* v);
   void (*turns)(std::size_t nc, const double* v_prev, const double* rate, double* flags);
   void (*envelopes)(std::size_t nc, const double* force, const double* defl, double* f_hi, double* f_lo,
                     double* d_hi, double* d_lo, double* f_prev, double* hi, double* lo);

@@ -9,6 +9,17 @@
 //    damping (the stiff part); ROS2 keeps order 2 for any J (a W-method), so the
 //    resistance and traction terms are left out of J. Because the train is a chain,
 //    W reduces to one symmetric tridiagonal solve per stage: O(n) per step.
+//  * rosenbrock2_midpoint: the same family with the other L-stable gamma,
+//    1 - 1/sqrt(2), and the second stage at the step's midpoint (a W-method of order 2:
+//    b1 + b2 = 1, b2 alpha21 = 1/2, b2 gamma21 = -gamma with b = (0, 1), alpha21 = 1/2,
+//    gamma21 = -gamma), written like rosenbrock2 with k2 - k1 for k2:
+//        W k1 = f(y_n),  W k2 = f(y_n + h/2 k1) - k1,  y_{n+1} = y_n + h (k1 + k2).
+//    Both have the stability function R(z) = (1 + (1 - 2 gamma) z) / (1 - gamma z)^2.
+//    On an oscillation y = w h this gamma loses about 0.0037 y^4 of the amplitude
+//    squared a step against 4.25 y^4 (docs/integration.md, "rosenbrock2_midpoint").
+//    The midpoint stage keeps the second evaluation near the trajectory: at y_n + h k1
+//    a stiff component would stand at 1 - 1/gamma = -2.41 times its value, at the
+//    midpoint at 1 - 1/(2 gamma) = -0.71 times.
 //  * rk4: classical explicit Runge-Kutta.
 //  * symplectic_euler: v += h a(x, v), x += h v; the common explicit baseline.
 #include <algorithm>
@@ -32,16 +43,30 @@ void Accumulate(WorkIntegrals& w, const PowerTerms& p, double f) {
   w.gear_unloading += f * (p.gear - p.gear_loading);
 }
 
-// rhs_i = F_i - 2 M_i k1v_i (stage 2) + g h (K rx)_i (step_loops.h)
+// The coefficients of the two Rosenbrock-W methods, in the form W k1 = f(y_n),
+// W k2 = f(y_n + c2 h k1) - a k1, y_{n+1} = y_n + h (b1 k1 + b2 k2), with the error
+// estimate e = y_{n+1} - (y_n + h k1) = (e_c h) (e_w k1 + k2) and the work integrals
+// of Eq. (7) by the quadrature h (q1 P(stage 1) + q2 P(stage 2)) that the same
+// combination reduces to when P does not depend on y.
+struct Ros2Method {
+  double gamma_sign;  // gamma = 1 + gamma_sign / sqrt(2), the two L-stable roots
+  double c2, a, b1, b2, e_c, e_w, q1, q2;
+};
+// ROS2 of Verwer et al. (gamma = 1 + 1/sqrt(2)): the trapezoid over the stages.
+constexpr Ros2Method kRos2{1.0, 1.0, 2.0, 1.5, 0.5, 0.5, 1.0, 0.5, 0.5};
+// rosenbrock2_midpoint (gamma = 1 - 1/sqrt(2)): the midpoint rule.
+constexpr Ros2Method kRos2Midpoint{-1.0, 0.5, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 1.0};
+
+// rhs_i = F_i - a M_i k1v_i (stage 2) + g h (K rx)_i (step_loops.h)
 void ChainRhs(const TrainModel& m, Workspace& ws, const kernel::LoopTable& loops, const double* rx,
-              const double* k1v, double gh) {
-  loops.chain_rhs(m.n_vehicles(), gh, ws.force_N.data(), m.inertia_kg.data(), ws.K_N_per_m.data(), rx, k1v,
+              const double* k1v, double gh, double a) {
+  loops.chain_rhs(m.n_vehicles(), gh, a, ws.force_N.data(), m.inertia_kg.data(), ws.K_N_per_m.data(), rx, k1v,
                   ws.chain_terms.data(), ws.tri_r.data());
 }
 
-double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
+double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h, const Ros2Method& method) {
   const std::size_t n = m.n_vehicles();
-  const double g = 1.0 + 1.0 / std::sqrt(2.0);
+  const double g = 1.0 + method.gamma_sign * (1.0 / std::sqrt(2.0));
   const double gh = g * h;
   // stage 1: W k1 = f(y_n); ws holds f(y_n) and J (kept for a retry)
   const PowerTerms p1 = ws.power_start = ws.power;
@@ -50,7 +75,7 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   const bool avx2 = ConnectionKernelVectorised();
   const kernel::LoopTable& loops = Loops();
   chain::Factor(n, m.inertia_kg.data(), ws.C_Ns_per_m.data(), ws.K_N_per_m.data(), s.stuck.data(), gh, ws.tri);
-  ChainRhs(m, ws, loops, s.v.data(), nullptr, gh);
+  ChainRhs(m, ws, loops, s.v.data(), nullptr, gh, method.a);
   chain::Solve(n, ws.tri, ws.tri_r.data(), ws.k1v.data());
   double* k1x = ws.k1x.data();
   double* k1v = ws.k1v.data();
@@ -58,15 +83,19 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   double* k2v = ws.k2v.data();
   double* x1 = ws.x1.data();
   double* v1 = ws.v1.data();
-  loops.stage1(n, gh, h, s.x.data(), s.v.data(), k1v, k1x, x1, v1);
-  // stage 2: W k2 = f(y_n + h k1) - 2 k1 (J kept from stage 1)
-  EvaluateForces(m, s, x1, v1, s.t_s + h, ws, false);
+  const double h2 = method.c2 * h;  // stage 2 at y_n + c2 h k1, t_n + c2 h
+  loops.stage1(n, gh, h2, s.x.data(), s.v.data(), k1v, k1x, x1, v1);
+  // stage 2: W k2 = f(y_n + c2 h k1) - a k1 (J kept from stage 1)
+  EvaluateForces(m, s, x1, v1, s.t_s + h2, ws, false);
   const PowerTerms p2 = ws.power;
-  loops.stage2_rx(n, v1, k1x, k2x);  // rx of stage 2
-  ChainRhs(m, ws, loops, k2x, k1v, gh);
+  loops.stage2_rx(n, method.a, v1, k1x, k2x);  // rx of stage 2
+  ChainRhs(m, ws, loops, k2x, k1v, gh, method.a);
   chain::Solve(n, ws.tri, ws.tri_r.data(), k2v);
   // Local error estimate against the embedded first-order solution y_n + h k1:
-  // e = h (k1 + k2) / 2. It is held within tolerance on every velocity, on every
+  // e = h (k1 + k2) / 2 (rosenbrock2), h k2 (rosenbrock2_midpoint). For a linear
+  // problem both are R(z) - (1 + z / (1 - gamma z)) times y_n, so the two methods
+  // differ in their gamma and in where the nonlinear stage is evaluated only.
+  // It is held within tolerance on every velocity, on every
   // connection's rate d(delta)/dt (absolutely: tolerance_mps) and, in the units
   // users read, on every connection force: the force error is the deflection
   // and rate errors of the connection times its stiffness and damping (the
@@ -89,7 +118,7 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   double* ev = ws.k3v.data();
   double* x_start = x1;
   double* ratio = v1;  // and v1 each velocity's error over its tolerance
-  loops.errors(n, h, gh, k1x, k1v, k2x, k2v, ex, ev);
+  loops.errors(n, h, gh, method.e_c, method.e_w, k1x, k1v, k2x, k2v, ex, ev);
   const double* ev_rate = ev;  // the rate criterion's: e, always
   double gh_filter = 0.0;
   if (o.error_estimate == ErrorEstimate::kFiltered) {
@@ -99,7 +128,7 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
     ev = filtered;
     gh_filter = gh;
   }
-  const double err_v = loops.update(n, h, gh_filter, tol_v, o.relative_tolerance, k1x, k1v, k2x, k2v, ex, ev,
+  const double err_v = loops.update(n, h, method.b1, method.b2, gh_filter, tol_v, o.relative_tolerance, k1x, k1v, k2x, k2v, ex, ev,
                                     ratio, x_start, s.x.data(), s.v.data());
   double err_f = 0.0, err_r = 0.0;
   // the connections
@@ -143,9 +172,10 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   for (std::size_t j = done; j < nc; ++j) connection(j);
   ws.step_errors = {err_v, err_f, err_r};
   const double err = std::max(err_v, std::max(err_f, err_r));
-  // work integrals: the same combination reduces to the trapezoid over the stages
-  Accumulate(s.work, p1, 0.5 * h);
-  Accumulate(s.work, p2, 0.5 * h);
+  // work integrals: the trapezoid over the stages (rosenbrock2), the midpoint rule
+  // (rosenbrock2_midpoint)
+  if (method.q1 != 0.0) Accumulate(s.work, p1, method.q1 * h);
+  Accumulate(s.work, p2, method.q2 * h);
   return err;
 }
 
@@ -199,7 +229,8 @@ void StepSymplecticEuler(const TrainModel& m, TrainState& s, Workspace& ws, doub
 
 double Step(const TrainModel& m, TrainState& s, Workspace& ws, double h) {
   switch (m.solver.scheme) {
-    case IntegrationScheme::kRosenbrock2: return StepRos2(m, s, ws, h);
+    case IntegrationScheme::kRosenbrock2: return StepRos2(m, s, ws, h, kRos2);
+    case IntegrationScheme::kRosenbrock2Midpoint: return StepRos2(m, s, ws, h, kRos2Midpoint);
     case IntegrationScheme::kRungeKutta4: StepRk4(m, s, ws, h); break;
     case IntegrationScheme::kSymplecticEuler: StepSymplecticEuler(m, s, ws, h); break;
   }

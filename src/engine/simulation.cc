@@ -408,7 +408,7 @@ TripLoop::TripLoop(const TrainModel& m, Workspace& ws, TripObserver* observer)
       so_(m.solver),
       n_(m.n_vehicles()),
       nc_(m.n_connections()),
-      adaptive_(so_.adaptive && so_.scheme == IntegrationScheme::kRosenbrock2),
+      adaptive_(so_.adaptive && IsRosenbrock(so_.scheme)),
       time_schedule_(m.driving.mode == DrivingMode::kSchedule &&
                      m.driving.schedule.axis() == ScheduleAxis::kTime),
       h_max_(adaptive_ ? so_.max_step_s : so_.step_s),
@@ -820,7 +820,7 @@ void TripLoop::Advance() {
       // reject: restore and retry with a shorter step (order-2 controller)
       h_try_ = std::max(so_.min_step_s, h * std::max(0.2, 0.9 / std::sqrt(err)));
       prev_.Restore(s_);
-      if (so_.scheme == IntegrationScheme::kRosenbrock2) {
+      if (IsRosenbrock(so_.scheme)) {
         // the stage-1 forces and Jacobian of the start state are still at hand
         std::copy(ws_.force_start_N.begin(), ws_.force_start_N.end(), ws_.force_N.begin());
         ws_.power = ws_.power_start;

@@ -44,10 +44,11 @@ inline void Stage1(std::size_t n, double gh, double h, const double* __restrict 
   }
 }
 
-// Stage 2's position part of the right-hand side: k2x = v1 - 2 k1x.
-inline void Stage2Rx(std::size_t n, const double* __restrict v1, const double* __restrict k1x,
+// Stage 2's position part of the right-hand side: k2x = v1 - a k1x (a = 2 for
+// rosenbrock2, 1 for rosenbrock2_midpoint; integrator.cc).
+inline void Stage2Rx(std::size_t n, double a, const double* __restrict v1, const double* __restrict k1x,
                      double* __restrict k2x) {
-  for (std::size_t i = 0; i < n; ++i) k2x[i] = v1[i] - 2.0 * k1x[i];
+  for (std::size_t i = 0; i < n; ++i) k2x[i] = v1[i] - a * k1x[i];
 }
 
 // Adds the coupler terms g h (K rx) of the linear system's right-hand side to r: the
@@ -64,28 +65,29 @@ inline void AddCouplerTerms(std::size_t n, double gh, const double* __restrict K
   r[n - 1] += f[n - 2];
 }
 
-// The linear system's right-hand side: r = F - 2 M k1v (stage 2; F - 0.0 for stage 1,
+// The linear system's right-hand side: r = F - a M k1v (stage 2; F - 0.0 for stage 1,
 // k1v null) + g h (K rx).
-inline void ChainRhs(std::size_t n, double gh, const double* __restrict F, const double* __restrict M,
+inline void ChainRhs(std::size_t n, double gh, double a, const double* __restrict F, const double* __restrict M,
                      const double* __restrict K, const double* __restrict rx, const double* __restrict k1v,
                      double* __restrict f, double* __restrict r) {
   if (k1v) {
-    for (std::size_t i = 0; i < n; ++i) r[i] = F[i] - 2.0 * M[i] * k1v[i];
+    for (std::size_t i = 0; i < n; ++i) r[i] = F[i] - a * M[i] * k1v[i];
   } else {
     for (std::size_t i = 0; i < n; ++i) r[i] = F[i] - 0.0;  // as F - (stage 2 term 0)
   }
   AddCouplerTerms(n, gh, K, rx, f, r);
 }
 
-// The local error against the embedded first-order solution, e = h (k1 + k2) / 2,
-// after stage 2's position part is completed: k2x += g h k2v.
-inline void Errors(std::size_t n, double h, double gh, const double* __restrict k1x, const double* __restrict k1v,
-                   double* __restrict k2x, const double* __restrict k2v, double* __restrict ex,
-                   double* __restrict ev) {
+// The local error against the embedded first-order solution y_n + h k1, after stage
+// 2's position part is completed (k2x += g h k2v): e = (c h) (w k1 + k2), with
+// (c, w) = (1/2, 1) for rosenbrock2 and (1, 0) for rosenbrock2_midpoint.
+inline void Errors(std::size_t n, double h, double gh, double c, double w, const double* __restrict k1x,
+                   const double* __restrict k1v, double* __restrict k2x, const double* __restrict k2v,
+                   double* __restrict ex, double* __restrict ev) {
   for (std::size_t i = 0; i < n; ++i) {
     k2x[i] += gh * k2v[i];
-    ev[i] = 0.5 * h * (k1v[i] + k2v[i]);
-    ex[i] = 0.5 * h * (k1x[i] + k2x[i]);
+    ev[i] = c * h * (w * k1v[i] + k2v[i]);
+    ex[i] = c * h * (w * k1x[i] + k2x[i]);
   }
 }
 
@@ -103,8 +105,8 @@ inline void FilterRhs(std::size_t n, double gh, const double* __restrict M, cons
 // part of W^-1 e (the solve of FilterRhs), and ex += g h ev completes its position
 // part; with the plain one (gh_filter = 0), ex and ev are e as Errors left it. Each
 // velocity's error over its tolerance (against the velocity at the step's start),
-// the start positions kept, y += h (1.5 k1 + 0.5 k2). Returns the largest ratio.
-inline double Update(std::size_t n, double h, double gh_filter, double tol_v, double rel,
+// the start positions kept, y += h (b1 k1 + b2 k2). Returns the largest ratio.
+inline double Update(std::size_t n, double h, double b1, double b2, double gh_filter, double tol_v, double rel,
                      const double* __restrict k1x, const double* __restrict k1v, const double* __restrict k2x,
                      const double* __restrict k2v, double* __restrict ex, const double* __restrict ev,
                      double* __restrict ratio, double* __restrict x_start, double* __restrict x,
@@ -114,8 +116,8 @@ inline double Update(std::size_t n, double h, double gh_filter, double tol_v, do
   for (std::size_t i = 0; i < n; ++i) {
     ratio[i] = __builtin_fabs(ev[i]) / (tol_v + rel * __builtin_fabs(v[i]));
     x_start[i] = x[i];
-    x[i] += h * (1.5 * k1x[i] + 0.5 * k2x[i]);
-    v[i] += h * (1.5 * k1v[i] + 0.5 * k2v[i]);
+    x[i] += h * (b1 * k1x[i] + b2 * k2x[i]);
+    v[i] += h * (b1 * k1v[i] + b2 * k2v[i]);
   }
   double err_v = 0.0;
   for (std::size_t i = 0; i < n; ++i) err_v = err_v < ratio[i] ? ratio[i] : err_v;  // std::max(err_v, ratio[i])

@@ -11,6 +11,7 @@ namespace haulsim {
 const char* SchemeName(IntegrationScheme s) {
   switch (s) {
     case IntegrationScheme::kRosenbrock2: return "rosenbrock2";
+    case IntegrationScheme::kRosenbrock2Midpoint: return "rosenbrock2_midpoint";
     case IntegrationScheme::kRungeKutta4: return "rk4";
     case IntegrationScheme::kSymplecticEuler: return "symplectic_euler";
   }

@@ -31,7 +31,11 @@ struct VehicleType {
   BrakeRigging brake;                      // air brake rigging and shoes
 };
 
-enum class IntegrationScheme { kRosenbrock2, kRungeKutta4, kSymplecticEuler };
+enum class IntegrationScheme { kRosenbrock2, kRosenbrock2Midpoint, kRungeKutta4, kSymplecticEuler };
+// The two adaptive Rosenbrock-W schemes (integrator.cc).
+inline bool IsRosenbrock(IntegrationScheme s) {
+  return s == IntegrationScheme::kRosenbrock2 || s == IntegrationScheme::kRosenbrock2Midpoint;
+}
 const char* SchemeName(IntegrationScheme s);
 
 // rosenbrock2's local error estimate (docs/integration.md, "Error control"): the
@@ -46,7 +50,7 @@ struct SolverOptions {
   ErrorEstimate error_estimate = ErrorEstimate::kPlain;
   double step_s = 0.005;         // the step (fixed schemes); adaptive: the first step tried
   double max_step_s = 0.5;       // adaptive: the largest step
-  // Adaptive step control (rosenbrock2 only, docs/integration.md): the local error of
+  // Adaptive step control (the two rosenbrock2 schemes only, docs/integration.md): the local error of
   // every velocity must stay within tolerance_mps + relative_tolerance |v|, and the
   // local error of every connection force within force_tolerance_N.
   bool adaptive = true;

@@ -192,28 +192,34 @@ TEST(ConnectionBatch, TripIsTheSameThroughEitherKernel) {
   m.solver.max_time_s = 40.0;
   Validate(m);
 
-  const auto [a, b] = BothWays(m);
-  ASSERT_EQ(a.status, b.status) << b.message;
-  EXPECT_GT(a.summary.steps, 1000);
-  EXPECT_EQ(a.summary.steps, b.summary.steps);
-  EXPECT_EQ(a.summary.rejected_steps, b.summary.rejected_steps);
-  EXPECT_EQ(Bits(a.summary.max_draft_force_N), Bits(b.summary.max_draft_force_N));
-  EXPECT_EQ(Bits(a.summary.max_buff_force_N), Bits(b.summary.max_buff_force_N));
-  EXPECT_GT(a.summary.max_draft_force_N, 100e3);  // the slack ran out
-  EXPECT_GT(a.summary.max_buff_force_N, 100e3);   // and in again
-  EXPECT_EQ(Bits(a.energy.draft_gear), Bits(b.energy.draft_gear));
-  EXPECT_EQ(Bits(a.energy.propulsion_resistance), Bits(b.energy.propulsion_resistance));
-  EXPECT_EQ(Bits(a.energy.curving_resistance), Bits(b.energy.curving_resistance));
-  EXPECT_GT(a.energy.curving_resistance, 0.0);
-  // the grade beyond 1,100 m (the track pass, with vehicles crossing route points)
-  EXPECT_EQ(Bits(a.energy.gravitational), Bits(b.energy.gravitational));
-  EXPECT_NE(a.energy.gravitational, 0.0);
-  EXPECT_EQ(Bits(a.energy.kinetic), Bits(b.energy.kinetic));
-  for (std::size_t i = 0; i < gears.size(); ++i) {
-    EXPECT_EQ(Bits(a.envelopes.max_force_N[i]), Bits(b.envelopes.max_force_N[i])) << "connection " << i;
-    EXPECT_EQ(Bits(a.envelopes.min_force_N[i]), Bits(b.envelopes.min_force_N[i])) << "connection " << i;
-    EXPECT_EQ(Bits(a.envelopes.max_deflection_m[i]), Bits(b.envelopes.max_deflection_m[i])) << "connection " << i;
+  // both Rosenbrock schemes (integrator.cc): every element-wise loop of the step
+  for (IntegrationScheme sc : {IntegrationScheme::kRosenbrock2, IntegrationScheme::kRosenbrock2Midpoint}) {
+    SCOPED_TRACE(SchemeName(sc));
+    m.solver.scheme = sc;
+    const auto [a, b] = BothWays(m);
+    ASSERT_EQ(a.status, b.status) << b.message;
+    EXPECT_GT(a.summary.steps, 1000);
+    EXPECT_EQ(a.summary.steps, b.summary.steps);
+    EXPECT_EQ(a.summary.rejected_steps, b.summary.rejected_steps);
+    EXPECT_EQ(Bits(a.summary.max_draft_force_N), Bits(b.summary.max_draft_force_N));
+    EXPECT_EQ(Bits(a.summary.max_buff_force_N), Bits(b.summary.max_buff_force_N));
+    EXPECT_GT(a.summary.max_draft_force_N, 100e3);  // the slack ran out
+    EXPECT_GT(a.summary.max_buff_force_N, 100e3);   // and in again
+    EXPECT_EQ(Bits(a.energy.draft_gear), Bits(b.energy.draft_gear));
+    EXPECT_EQ(Bits(a.energy.propulsion_resistance), Bits(b.energy.propulsion_resistance));
+    EXPECT_EQ(Bits(a.energy.curving_resistance), Bits(b.energy.curving_resistance));
+    EXPECT_GT(a.energy.curving_resistance, 0.0);
+    // the grade beyond 1,100 m (the track pass, with vehicles crossing route points)
+    EXPECT_EQ(Bits(a.energy.gravitational), Bits(b.energy.gravitational));
+    EXPECT_NE(a.energy.gravitational, 0.0);
+    EXPECT_EQ(Bits(a.energy.kinetic), Bits(b.energy.kinetic));
+    for (std::size_t i = 0; i < gears.size(); ++i) {
+      EXPECT_EQ(Bits(a.envelopes.max_force_N[i]), Bits(b.envelopes.max_force_N[i])) << "connection " << i;
+      EXPECT_EQ(Bits(a.envelopes.min_force_N[i]), Bits(b.envelopes.min_force_N[i])) << "connection " << i;
+      EXPECT_EQ(Bits(a.envelopes.max_deflection_m[i]), Bits(b.envelopes.max_deflection_m[i])) << "connection " << i;
+    }
   }
+  m.solver.scheme = IntegrationScheme::kRosenbrock2;
   if (!ConnectionKernelVectorised()) GTEST_LOG_(INFO) << "no AVX2 here: both trips ran one by one";
 
   // the divergence guard, both ways: an acceleration limit, then a force limit

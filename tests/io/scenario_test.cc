@@ -46,6 +46,9 @@ TEST(Scenario, SetOverridesAnyScalarByPath) {
   const Scenario f = LoadScenario(kImpact, {{"solver.error_estimate=filtered"}});
   EXPECT_EQ(f.model.solver.error_estimate, ErrorEstimate::kFiltered);
   EXPECT_NE(f.resolved_toml.find("error_estimate = \"filtered\""), std::string::npos);
+  const Scenario mid = LoadScenario(kImpact, {{"solver.scheme=rosenbrock2_midpoint"}});
+  EXPECT_EQ(mid.model.solver.scheme, IntegrationScheme::kRosenbrock2Midpoint);
+  EXPECT_EQ(LoadScenario(kImpact).model.solver.scheme, IntegrationScheme::kRosenbrock2);  // the default
 }
 
 TEST(Scenario, ResolvedConfigReadsBackToTheSameModel) {
@@ -70,6 +73,7 @@ TEST(Scenario, ErrorsNameKeyValueAndAllowedRange) {
   EXPECT_NE(e.find("step_s"), std::string::npos) << e;  // lists what is allowed
   e = Error(kImpact, {"solver.scheme=euler"});
   EXPECT_NE(e.find("\"rosenbrock2\""), std::string::npos) << e;
+  EXPECT_NE(e.find("\"rosenbrock2_midpoint\""), std::string::npos) << e;
   e = Error(kImpact, {"solver.error_estimate=smooth"});
   EXPECT_NE(e.find("solver.error_estimate"), std::string::npos) << e;
   EXPECT_NE(e.find("smooth"), std::string::npos) << e;

@@ -91,6 +91,7 @@ TEST(Trip, LedgerClosesForEveryScheme) {
   m.driving.mode = DrivingMode::kSchedule;
   m.driving.schedule = ControlSchedule(ScheduleAxis::kTime, rec.controls.time_s, rec.controls.controls);
   for (auto [scheme, h] : {std::pair{IntegrationScheme::kRosenbrock2, 5e-3},
+                           std::pair{IntegrationScheme::kRosenbrock2Midpoint, 5e-3},
                            std::pair{IntegrationScheme::kRungeKutta4, 5e-4},
                            std::pair{IntegrationScheme::kSymplecticEuler, 5e-4}}) {
     m.solver.scheme = scheme;
