@@ -9,15 +9,17 @@ practice of LTD codes. Rows:
   - the case-study trip (studies/tdeas_case/trip.toml) over a segment of SEGMENT_S
     simulated seconds, with the recorded controls of the default run replayed, so
     the solvers differ only in their integration: the default solver, RK4 at 1 ms,
-    and the reference (rosenbrock2 at 0.01 kN and 1e-6 m/s, cached in
+    the default with the one-by-one kernels, rosenbrock2_midpoint, and the reference (rosenbrock2 at 0.01 kN and 1e-6 m/s, cached in
     build/bench_cache), with the floor: the reference recomputed with the C80 wagons
     1e-5 heavier;
   - the default's accuracy over an ensemble of draws (wagons 1e-5 k heavier), each
     with a reference of its own: the medians of the draws against the references'
-    medians, and one draw against them;
+    medians, and one draw against them; and rosenbrock2_midpoint's over the same draws;
   - the whole trip with the default solver (wall time), against a reference with
-    tolerances 16 times tighter replaying its controls, and that reference's floor;
+    tolerances 100 times tighter replaying its controls, and that reference's floor;
     then over WHOLE_DRAWS draws, the median trip against the references' median trip;
+    and rosenbrock2_midpoint on the same controls (its wall time against the
+    default's, back to back) and draws;
   - sweep throughput with 1 and 2 threads, and the parallel efficiency;
   - a sweep of 8 whole trips on 2 threads, and the time 1,000 would take at its rate,
     with the default tolerances and with 2 kN and 4e-4 m/s;
@@ -351,7 +353,9 @@ def main():
 
     if not a.quick:
         # the whole trip, recording its controls (a replay is bit-identical to the run),
-        # against a reference with tolerances 16 times tighter replaying them, and its
+        # against a reference with tolerances 100 times tighter replaying them (16 times
+        # until rosenbrock2_midpoint: those were 5 to 6 % off at connections 34 and 35,
+        # docs/integration.md), and its
         # floor (as scripts/check_accuracy.py does); both cached by binary time
         whole_ctl = os.path.join(tmp, "whole_controls.csv")
         walls = []
@@ -360,13 +364,11 @@ def main():
             walls.append(w)
         whole = Trip(os.path.join(tmp, "whole.h5"))
         whole_replay = ["--set", "driving.mode=schedule", "--set", f'driving.schedule_file="{whole_ctl}"']
-        tight16 = ["--set", "solver.force_tolerance_kN=0.0625", "--set", "solver.tolerance_mps=6.25e-6",
-                   "--set", "solver.relative_tolerance=6.25e-6"]
         # the references of the whole trip's draws (draw 1, the C80 wagons 1e-5 heavier,
         # is the floor), two at a time, before any timing below
         whole_refs = [os.path.join(cache, f"whole_reference{f'_draw{k}' if k else ''}_{stamp}.h5")
                       for k in range(max(2, a.whole_draws))]
-        compute_missing([(path, [hs, "run", TRIP, "-o", path, "-q"] + whole_replay + tight16 + draw_mass(k))
+        compute_missing([(path, [hs, "run", TRIP, "-o", path, "-q"] + whole_replay + tight + draw_mass(k))
                          for k, path in enumerate(whole_refs)], "the whole trip's references")
         wrefs = [Trip(p) for p in whole_refs]
         wref, wpert = wrefs[0], wrefs[1]
@@ -376,7 +378,7 @@ def main():
               f"{whole.steps * whole.n / med:.3e} vehicle-steps/s)")
         d, b, env, en = whole.errors(wref)
         fd, fb, fenv, fen = wpert.errors(wref)
-        print(f"  against a reference 16 times tighter ({wref.steps} steps, its controls replayed): peak draft "
+        print(f"  against a reference 100 times tighter ({wref.steps} steps, its controls replayed): peak draft "
               f"{pct(d)}, peak buff {pct(b)}, worst envelope {pct(env)}, energy {pct(en)}\n"
               f"  floor (that reference, C80 wagons +1e-5): peak draft {pct(fd)}, peak buff {pct(fb)}, "
               f"worst envelope {pct(fenv)}, energy {pct(fen)}")

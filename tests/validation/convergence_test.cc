@@ -74,8 +74,21 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-// The convergence of the run-in case with rosenbrock2's error estimate `estimate`.
-void CheckConvergence(ErrorEstimate estimate) {
+struct Medians {
+  double steps, draft, buff, worst, worst_max, rms;
+};
+// What CheckConvergence measures: every model's errors at every tolerance, their
+// medians, and the reference against one twice as tight.
+struct Measured {
+  std::vector<double> tolerances_kN;
+  std::vector<std::vector<Errors>> errs;  // [tolerance][model]
+  std::vector<Medians> med;               // [tolerance]
+  Errors floor;
+};
+
+// The run-in case with the error estimate `estimate` and the scheme `scheme`, against
+// references of rosenbrock2.
+Measured MeasureConvergence(ErrorEstimate estimate, IntegrationScheme scheme = IntegrationScheme::kRosenbrock2) {
   // Single connections' envelopes are sensitive to the slack gaps at the run-in,
   // and so to perturbations far below any tolerance: one model alone shows the
   // conditioning of the case as much as the solver's error. So every figure is
@@ -83,30 +96,36 @@ void CheckConvergence(ErrorEstimate estimate) {
   // (k = 0..6, 1 kg in 100 t per step of k), each against its own reference, and the
   // assertions read its medians. (Steps of 1e-7 k, used before, left the solver's
   // steps nearly alike from model to model, so its draws repeated one outcome.)
-  const std::vector<double> tolerances_kN = {8.0, 4.0, 2.0, 1.0, 0.5, 0.25, 0.125, 0.0625};
+  Measured out;
+  out.tolerances_kN = {8.0, 4.0, 2.0, 1.0, 0.5, 0.25, 0.125, 0.0625};
+  const std::vector<double>& tolerances_kN = out.tolerances_kN;
   const int ensemble = 7;
-  std::vector<std::vector<Errors>> errs(tolerances_kN.size());  // [tolerance][model]
-  Errors floor;
+  std::vector<std::vector<Errors>>& errs = out.errs;
+  errs.resize(tolerances_kN.size());
+  Errors& floor = out.floor;
   for (int k = 0; k < ensemble; ++k) {
     const double scale = 1.0 + 1e-5 * k;
     auto model = [&](double tol_N) {
       TrainModel m = RunInModel(tol_N);
       m.solver.error_estimate = estimate;
+      m.solver.scheme = scheme;
       for (std::size_t i = 1; i < m.vehicles.size(); ++i) m.vehicles[i].mass_kg *= scale;
       DeriveArrays(m);
       return m;
     };
     TrainModel ref_model = model(2.5);
+    ref_model.solver.scheme = IntegrationScheme::kRosenbrock2;
     ref_model.solver.tolerance_mps = 2.5e-7;
     ref_model.solver.relative_tolerance = 1e-7;
     const TripResult ref = RunTrip(ref_model);
-    ASSERT_EQ(ref.status, TripStatus::kTimeLimit) << ref.message;
+    EXPECT_EQ(ref.status, TripStatus::kTimeLimit) << ref.message;
     // the case has real slack action: a draft peak at run-out, a buff peak at run-in
     EXPECT_GT(ref.summary.max_draft_force_N, 300e3);
     EXPECT_GT(ref.summary.max_buff_force_N, 100e3);
     if (k == 0) {
       // how well the reference itself is converged: against one twice as tight
       TrainModel tighter = model(1.25);
+      tighter.solver.scheme = IntegrationScheme::kRosenbrock2;
       tighter.solver.tolerance_mps = 1.25e-7;
       tighter.solver.relative_tolerance = 1e-7;
       floor = Against(RunTrip(tighter), ref);
@@ -122,15 +141,12 @@ void CheckConvergence(ErrorEstimate estimate) {
       TrainModel m = model(tolerances_kN[t] * 1e3);
       m.solver.tolerance_mps = 1e-4 * tolerances_kN[t];
       const TripResult r = RunTrip(m);
-      ASSERT_EQ(r.status, TripStatus::kTimeLimit) << r.message;
+      EXPECT_EQ(r.status, TripStatus::kTimeLimit) << r.message;
       errs[t].push_back(Against(r, ref));
     }
   }
-  struct Medians {
-    double steps, draft, buff, worst, worst_max, rms;
-  };
-  std::vector<Medians> med;
-  std::printf("error estimate %s, medians over %d models (largest of them in brackets):\n",
+  std::vector<Medians>& med = out.med;
+  std::printf("%s, error estimate %s, medians over %d models (largest of them in brackets):\n", SchemeName(scheme),
               ErrorEstimateName(estimate), ensemble);
   for (std::size_t t = 0; t < tolerances_kN.size(); ++t) {
     auto pick = [&](auto f) {
@@ -149,6 +165,17 @@ void CheckConvergence(ErrorEstimate estimate) {
                 "(%.3f %%), rms %.3f %%\n",
                 tolerances_kN[t], q.steps, 100 * q.draft, 100 * q.buff, 100 * q.worst, 100 * q.worst_max, 100 * q.rms);
   }
+  return out;
+}
+
+// The convergence of the run-in case with rosenbrock2 and the error estimate `estimate`.
+void CheckConvergence(ErrorEstimate estimate) {
+  const Measured m = MeasureConvergence(estimate);
+  const std::vector<double>& tolerances_kN = m.tolerances_kN;
+  const std::vector<std::vector<Errors>>& errs = m.errs;
+  const std::vector<Medians>& med = m.med;
+  const Errors& floor = m.floor;
+  const int ensemble = static_cast<int>(errs[0].size());
   // every model takes more steps at every tightening
   for (std::size_t t = 1; t < tolerances_kN.size(); ++t)
     for (int k = 0; k < ensemble; ++k)
@@ -183,6 +210,41 @@ TEST(Convergence, PeakForcesConvergeAsTheForceToleranceTightens) { CheckConverge
 
 // solver.error_estimate = "filtered": the same convergence, the same assertions.
 TEST(Convergence, PeakForcesConvergeWithTheFilteredErrorEstimate) { CheckConvergence(ErrorEstimate::kFiltered); }
+
+// rosenbrock2_midpoint (docs/integration.md) on the same case, against rosenbrock2:
+// with 1,150 times less damping of the couplers' oscillations it resolves the slack
+// gaps of the coast at looser tolerances. Where rosenbrock2's envelopes are still
+// dominated by the integration error (8 to 0.5 kN) the midpoint scheme's are closer in
+// the median at every tolerance; at 4 kN they are closer than rosenbrock2's at the
+// default 1 kN; at the default every envelope is within 3 % in the median model (the
+// target of the default), with fewer steps. Below 0.5 kN both are at the case's own
+// level (about 0.4 % rms, the coast's drift), where the midpoint scheme's medians
+// scatter between 0.4 and 0.9 % over its seven models: no order between the two there.
+TEST(Convergence, MidpointSchemeResolvesTheRunInAtLooserTolerances) {
+  const Measured a = MeasureConvergence(ErrorEstimate::kPlain);
+  const Measured b = MeasureConvergence(ErrorEstimate::kPlain, IntegrationScheme::kRosenbrock2Midpoint);
+  const std::size_t k1 = 3, k4 = 1;  // 1 kN and 4 kN
+  ASSERT_EQ(a.tolerances_kN[k1], 1.0);
+  ASSERT_EQ(a.tolerances_kN[k4], 4.0);
+  for (std::size_t t = 0; t <= 4; ++t)
+    EXPECT_LT(b.med[t].rms, a.med[t].rms) << "tolerance " << a.tolerances_kN[t] << " kN";
+  EXPECT_LT(b.med[k4].rms, a.med[k1].rms);
+  EXPECT_LT(b.med[k4].worst, a.med[k1].worst);
+  EXPECT_LT(b.med[k1].worst, 0.03);
+  for (std::size_t t = k1; t < a.tolerances_kN.size(); ++t)
+    EXPECT_LT(b.med[t].steps, a.med[t].steps) << "tolerance " << a.tolerances_kN[t] << " kN";
+  // the global peaks: within 1e-3 in the median at every setting (rosenbrock2 holds
+  // that in every model; single models of the midpoint scheme reach 0.11 % on the buff
+  // peak at 4 and 0.5 kN), and within the 1 % target in every model
+  for (std::size_t t = 0; t < b.errs.size(); ++t) {
+    EXPECT_LT(b.med[t].draft, 1e-3) << "tolerance " << a.tolerances_kN[t] << " kN";
+    EXPECT_LT(b.med[t].buff, 1e-3) << "tolerance " << a.tolerances_kN[t] << " kN";
+    for (const Errors& e : b.errs[t]) {
+      EXPECT_LT(e.draft, 1e-2) << "tolerance " << a.tolerances_kN[t] << " kN";
+      EXPECT_LT(e.buff, 1e-2) << "tolerance " << a.tolerances_kN[t] << " kN";
+    }
+  }
+}
 
 // The filter discounts the stiff components (the friction band's damping above all),
 // so on the run-in case it takes fewer steps than the plain estimate at the default
