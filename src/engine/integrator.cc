@@ -15,8 +15,8 @@
 //    gamma21 = -gamma), written like rosenbrock2 with k2 - k1 for k2:
 //        W k1 = f(y_n),  W k2 = f(y_n + h/2 k1) - k1,  y_{n+1} = y_n + h (k1 + k2).
 //    Both have the stability function R(z) = (1 + (1 - 2 gamma) z) / (1 - gamma z)^2.
-//    On an oscillation y = w h this gamma loses about 0.0037 y^4 of the amplitude
-//    squared a step against 4.25 y^4 (docs/integration.md, "rosenbrock2_midpoint").
+//    On an oscillation (y = w h) this gamma loses about 0.0037 y^4 of the amplitude a
+//    step, rosenbrock2's 4.25 y^4 (docs/integration.md, "rosenbrock2_midpoint").
 //    The midpoint stage keeps the second evaluation near the trajectory: at y_n + h k1
 //    a stiff component would stand at 1 - 1/gamma = -2.41 times its value, at the
 //    midpoint at 1 - 1/(2 gamma) = -0.71 times.
@@ -128,8 +128,8 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h, con
     ev = filtered;
     gh_filter = gh;
   }
-  const double err_v = loops.update(n, h, method.b1, method.b2, gh_filter, tol_v, o.relative_tolerance, k1x, k1v, k2x, k2v, ex, ev,
-                                    ratio, x_start, s.x.data(), s.v.data());
+  const double err_v = loops.update(n, h, method.b1, method.b2, gh_filter, tol_v, o.relative_tolerance, k1x, k1v,
+                                    k2x, k2v, ex, ev, ratio, x_start, s.x.data(), s.v.data());
   double err_f = 0.0, err_r = 0.0;
   // the connections
   const double* x = s.x.data();
