@@ -9,9 +9,9 @@ practice of LTD codes. Rows:
   - the case-study trip (studies/tdeas_case/trip.toml) over a segment of SEGMENT_S
     simulated seconds, with the recorded controls of the default run replayed, so
     the solvers differ only in their integration: the default solver, RK4 at 1 ms,
-    the default with the one-by-one kernels, rosenbrock2_midpoint, and the reference (rosenbrock2 at 0.01 kN and 1e-6 m/s, cached in
-    build/bench_cache), with the floor: the reference recomputed with the C80 wagons
-    1e-5 heavier;
+    the default with the one-by-one kernels, rosenbrock2_midpoint, and the reference
+    (rosenbrock2 at 0.01 kN and 1e-6 m/s, cached in build/bench_cache), with the
+    floor: the reference recomputed with the C80 wagons 1e-5 heavier;
   - the default's accuracy over an ensemble of draws (wagons 1e-5 k heavier), each
     with a reference of its own: the medians of the draws against the references'
     medians, and one draw against them; and rosenbrock2_midpoint's over the same draws;
@@ -131,11 +131,12 @@ class Trip:
         return d, b, env, en
 
 
-# the segment's reference: tolerances 100 times tighter than the default
 # the other Rosenbrock scheme (docs/integration.md, "rosenbrock2_midpoint"), at the
 # default tolerances
 MIDPOINT = ["--set", 'solver.scheme="rosenbrock2_midpoint"']
 
+# the references (the segment's and the whole trip's): tolerances 100 times tighter
+# than the default
 REFERENCE_TOLERANCES = ["--set", "solver.force_tolerance_kN=0.01", "--set", "solver.tolerance_mps=1e-6",
                         "--set", "solver.relative_tolerance=1e-6"]
 
