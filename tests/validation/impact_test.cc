@@ -32,19 +32,20 @@ TEST(Impact, ConservesMomentum) {
 }
 
 TEST(Impact, EnergyLedgerCloses) {
-  for (IntegrationScheme sc : {IntegrationScheme::kRosenbrock2, IntegrationScheme::kRosenbrock2Midpoint})
-  for (bool resistance : {false, true}) {
-    TrainModel m = ImpactModel(units::KmhToMps(6.0), DraftGearParams{}, 93e3, resistance);
-    m.solver.scheme = sc;
-    const TripResult r = RunTrip(m);
-    ASSERT_NE(r.status, TripStatus::kDiverged) << r.message;
-    const EnergyLedger& e = r.energy;
-    EXPECT_LT(std::abs(e.balance_residual), 1e-3 * e.LargestComponent()) << SchemeName(sc);
-    // the gears dissipate energy and the kinetic energy falls
-    EXPECT_GT(e.draft_gear, 0.0);
-    EXPECT_LT(e.kinetic, 0.0);
-    if (resistance) {
-      EXPECT_GT(e.propulsion_resistance, 0.0);
+  for (IntegrationScheme sc : {IntegrationScheme::kRosenbrock2, IntegrationScheme::kRosenbrock2Midpoint}) {
+    for (bool resistance : {false, true}) {
+      TrainModel m = ImpactModel(units::KmhToMps(6.0), DraftGearParams{}, 93e3, resistance);
+      m.solver.scheme = sc;
+      const TripResult r = RunTrip(m);
+      ASSERT_NE(r.status, TripStatus::kDiverged) << r.message;
+      const EnergyLedger& e = r.energy;
+      EXPECT_LT(std::abs(e.balance_residual), 1e-3 * e.LargestComponent()) << SchemeName(sc);
+      // the gears dissipate energy and the kinetic energy falls
+      EXPECT_GT(e.draft_gear, 0.0);
+      EXPECT_LT(e.kinetic, 0.0);
+      if (resistance) {
+        EXPECT_GT(e.propulsion_resistance, 0.0);
+      }
     }
   }
 }
@@ -177,29 +178,29 @@ TEST(Impact, AdaptiveStepConvergesWithTolerance) {
   TrainModel ref_m = ImpactModel(v0, DraftGearParams{}, 93e3, false, 3.125e-6);
   const TripResult ref = RunTrip(ref_m);
   for (IntegrationScheme sc : {IntegrationScheme::kRosenbrock2, IntegrationScheme::kRosenbrock2Midpoint}) {
-  SCOPED_TRACE(SchemeName(sc));
-  std::vector<double> eF, eE;
-  std::vector<std::int64_t> steps;
-  for (double tol : {1e-3, 1e-4, 1e-5}) {
-    TrainModel m = ImpactModel(v0, DraftGearParams{}, 93e3, false, 2e-3);
-    m.solver.scheme = sc;
-    m.solver.adaptive = true;
-    m.solver.tolerance_mps = m.solver.relative_tolerance = tol;
-    m.solver.force_tolerance_N = 1e7 * tol;  // the default ratio: 1 kN at 1e-4 m/s
-    const TripResult r = RunTrip(m);
-    ASSERT_NE(r.status, TripStatus::kDiverged);
-    eF.push_back(std::abs(r.summary.max_buff_force_N - ref.summary.max_buff_force_N));
-    eE.push_back(std::abs(r.energy.draft_gear - ref.energy.draft_gear));
-    steps.push_back(r.summary.steps);
-    std::printf("%s tolerance %g: %lld steps, peak error %.2f N, gear energy error %.4f J\n", SchemeName(sc), tol,
-                static_cast<long long>(r.summary.steps), eF.back(), eE.back());
-  }
-  for (std::size_t k = 1; k < eE.size(); ++k) {
-    EXPECT_LT(eE[k], eE[k - 1]);
-    EXPECT_LT(eF[k], eF[k - 1]);
-    EXPECT_GT(steps[k], steps[k - 1]);  // it works harder for a tighter tolerance
-  }
-  EXPECT_LT(eF[1], 0.002 * ref.summary.max_buff_force_N);  // the default tolerance
+    SCOPED_TRACE(SchemeName(sc));
+    std::vector<double> eF, eE;
+    std::vector<std::int64_t> steps;
+    for (double tol : {1e-3, 1e-4, 1e-5}) {
+      TrainModel m = ImpactModel(v0, DraftGearParams{}, 93e3, false, 2e-3);
+      m.solver.scheme = sc;
+      m.solver.adaptive = true;
+      m.solver.tolerance_mps = m.solver.relative_tolerance = tol;
+      m.solver.force_tolerance_N = 1e7 * tol;  // the default ratio: 1 kN at 1e-4 m/s
+      const TripResult r = RunTrip(m);
+      ASSERT_NE(r.status, TripStatus::kDiverged);
+      eF.push_back(std::abs(r.summary.max_buff_force_N - ref.summary.max_buff_force_N));
+      eE.push_back(std::abs(r.energy.draft_gear - ref.energy.draft_gear));
+      steps.push_back(r.summary.steps);
+      std::printf("%s tolerance %g: %lld steps, peak error %.2f N, gear energy error %.4f J\n", SchemeName(sc), tol,
+                  static_cast<long long>(r.summary.steps), eF.back(), eE.back());
+    }
+    for (std::size_t k = 1; k < eE.size(); ++k) {
+      EXPECT_LT(eE[k], eE[k - 1]);
+      EXPECT_LT(eF[k], eF[k - 1]);
+      EXPECT_GT(steps[k], steps[k - 1]);  // it works harder for a tighter tolerance
+    }
+    EXPECT_LT(eF[1], 0.002 * ref.summary.max_buff_force_N);  // the default tolerance
   }
 }
 
