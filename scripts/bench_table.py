@@ -9,16 +9,16 @@ practice of LTD codes. Rows:
   - the case-study trip (studies/tdeas_case/trip.toml) over a segment of SEGMENT_S
     simulated seconds, with the recorded controls of the default run replayed, so
     the solvers differ only in their integration: the default solver, RK4 at 1 ms,
-    the default with the one-by-one kernels, rosenbrock2_midpoint, and the reference
-    (rosenbrock2 at 0.01 kN and 1e-6 m/s, cached in build/bench_cache), with the
+    the default with the one-by-one kernels, rosenbrock2 (the default until
+    rosenbrock2_midpoint replaced it), and the reference (rosenbrock2 at 0.01 kN and 1e-6 m/s, cached in build/bench_cache), with the
     floor: the reference recomputed with the C80 wagons 1e-5 heavier;
   - the default's accuracy over an ensemble of draws (wagons 1e-5 k heavier), each
     with a reference of its own: the medians of the draws against the references'
-    medians, and one draw against them; and rosenbrock2_midpoint's over the same draws;
+    medians, and one draw against them; and rosenbrock2's over the same draws;
   - the whole trip with the default solver (wall time), against a reference with
     tolerances 100 times tighter replaying its controls, and that reference's floor;
     then over WHOLE_DRAWS draws, the median trip against the references' median trip;
-    and rosenbrock2_midpoint on the same controls (its wall time against the
+    and rosenbrock2 on the same controls (its wall time against the
     default's, back to back) and draws;
   - sweep throughput with 1 and 2 threads, and the parallel efficiency;
   - a sweep of 8 whole trips on 2 threads, and the time 1,000 would take at its rate,
@@ -131,14 +131,15 @@ class Trip:
         return d, b, env, en
 
 
-# the other Rosenbrock scheme (docs/integration.md, "rosenbrock2_midpoint"), at the
-# default tolerances
-MIDPOINT = ["--set", 'solver.scheme="rosenbrock2_midpoint"']
+# the other Rosenbrock scheme, the default until rosenbrock2_midpoint took its place
+# (docs/integration.md, "rosenbrock2_midpoint"), at the default tolerances
+ROSENBROCK2 = ["--set", 'solver.scheme="rosenbrock2"']
 
-# the references (the segment's and the whole trip's): tolerances 100 times tighter
-# than the default
-REFERENCE_TOLERANCES = ["--set", "solver.force_tolerance_kN=0.01", "--set", "solver.tolerance_mps=1e-6",
-                        "--set", "solver.relative_tolerance=1e-6"]
+# the references (the segment's and the whole trip's): rosenbrock2 with tolerances 100
+# times tighter than the default; the scheme is pinned, so the references are the ones
+# measured before the default changed, and no scheme is measured against itself
+REFERENCE_TOLERANCES = ROSENBROCK2 + ["--set", "solver.force_tolerance_kN=0.01", "--set", "solver.tolerance_mps=1e-6",
+                                      "--set", "solver.relative_tolerance=1e-6"]
 
 
 def replayed_segment(hs, tmp, segment, extra=()):
@@ -273,12 +274,12 @@ def main():
     # (the third row: the default with the one-by-one code of processors without AVX2,
     # HAULSIM_KERNELS=scalar; its results are the default's to the bit)
     scalar_env = dict(os.environ, HAULSIM_KERNELS="scalar")
-    solvers = [("default (rosenbrock2, 1 kN, 1e-4 m/s)", [], None),
+    solvers = [("default (ros2_midpoint, 1 kN, 1e-4)", [], None),
                ("RK4, fixed 1 ms (baseline)", ["--set", "solver.scheme=rk4", "--set", "solver.adaptive=false",
                                                "--set", "solver.step_s=0.001", "--set", "solver.min_step_s=1e-6"],
                 None),
                ("default, kernels one by one", [], scalar_env),
-               ("rosenbrock2_midpoint, 1 kN, 1e-4 m/s", MIDPOINT, None)]
+               ("rosenbrock2, 1 kN, 1e-4 m/s", ROSENBROCK2, None)]
     seg_walls = [[] for _ in solvers]
     seg_out = [os.path.join(tmp, f"t{k}.h5") for k in range(len(solvers))]
     for _ in range(a.runs):
@@ -323,17 +324,17 @@ def main():
         ref_paths = [(reference_path(cache, a.segment, stamp, k), draw_mass(k)) for k in range(1, a.ensemble)]
         compute_missing([(path, [hs, "run", TRIP, "-o", path, "-q"] + replay + tight + mass)
                          for path, mass in ref_paths], f"the references of {a.ensemble - 1} more draws")
-        mid_draws = [cases[3][2]]
+        r2_draws = [cases[3][2]]
         for k, (path, mass) in enumerate(ref_paths, start=1):
             out = os.path.join(tmp, f"draw{k}.h5")
             run([hs, "run", TRIP, "-o", out, "-q"] + replay + mass)
             draws.append(Trip(out))
-            out = os.path.join(tmp, f"mid_draw{k}.h5")
-            run([hs, "run", TRIP, "-o", out, "-q"] + replay + mass + MIDPOINT)
-            mid_draws.append(Trip(out))
+            out = os.path.join(tmp, f"r2_draw{k}.h5")
+            run([hs, "run", TRIP, "-o", out, "-q"] + replay + mass + ROSENBROCK2)
+            r2_draws.append(Trip(out))
             refs_k.append(Trip(path))
         e = ensemble_errors(draws, refs_k)
-        em = ensemble_errors(mid_draws, refs_k)
+        em = ensemble_errors(r2_draws, refs_k)
         floor = ensemble_errors(refs_k, refs_k)
         print(f"\ndefault solver over {a.ensemble} draws (C80 wagons 1e-5 k heavier, k = 0 to {a.ensemble - 1}), "
               f"against the references of the same draws:")
@@ -346,7 +347,7 @@ def main():
               f"worst envelope {pct(floor[7])}")
         print("  peak buff, draw by draw: " + ", ".join(f"{t.buff / 1e3:.1f}" for t in draws) + " kN; references: " +
               ", ".join(f"{t.buff / 1e3:.1f}" for t in refs_k) + " kN")
-        print(f"  rosenbrock2_midpoint over the same draws ({statistics.median(t.steps for t in mid_draws):.0f} steps "
+        print(f"  rosenbrock2 over the same draws ({statistics.median(t.steps for t in r2_draws):.0f} steps "
               f"in the median, the default {statistics.median(t.steps for t in draws):.0f}): peak draft {pct(em[0])}, "
               f"peak buff {pct(em[1])}, worst envelope {pct(em[2])}, rms of the envelopes {pct(em[3])}, energy "
               f"{pct(em[4])}, draft-gear dissipation {pct(em[5])}; one draw: peak buff {pct(em[6])}, worst envelope "
@@ -355,8 +356,8 @@ def main():
     if not a.quick:
         # the whole trip, recording its controls (a replay is bit-identical to the run),
         # against a reference with tolerances 100 times tighter replaying them (16 times
-        # until rosenbrock2_midpoint: those were 5 to 6 % off at connections 34 and 35,
-        # docs/integration.md), and its
+        # until rosenbrock2_midpoint was added: those were 5 to 6 % off at connections 34
+        # and 35, docs/integration.md), and its
         # floor (as scripts/check_accuracy.py does); both cached by binary time
         whole_ctl = os.path.join(tmp, "whole_controls.csv")
         walls = []
@@ -397,29 +398,29 @@ def main():
                   f"buff {pct(e[6])}, worst envelope {pct(e[7])}; the references' own draws: {pct(floor[6])} and "
                   f"{pct(floor[7])}")
 
-        # rosenbrock2_midpoint over the whole trip, replaying the same controls, timed
+        # rosenbrock2 over the whole trip, replaying the same controls, timed
         # alternately with the default replaying them (a replay is the default's run to
         # the bit), and over the same draws
-        walls_d, walls_m = [], []
+        walls_d, walls_r2 = [], []
         for _ in range(a.runs):
             w, _p = run([hs, "run", TRIP, "-o", os.path.join(tmp, "whole_replay.h5"), "-q"] + whole_replay)
             walls_d.append(w)
-            w, _p = run([hs, "run", TRIP, "-o", os.path.join(tmp, "whole_mid.h5"), "-q"] + whole_replay + MIDPOINT)
-            walls_m.append(w)
-        wmid = Trip(os.path.join(tmp, "whole_mid.h5"))
-        d, b, env, en = wmid.errors(wref)
-        print(f"  rosenbrock2_midpoint (1 kN, 1e-4 m/s), the same controls: median {statistics.median(walls_m):.2f} s "
-              f"wall ({wmid.steps} steps), {statistics.median(x / y for x, y in zip(walls_m, walls_d)):.2f} of the "
+            w, _p = run([hs, "run", TRIP, "-o", os.path.join(tmp, "whole_r2.h5"), "-q"] + whole_replay + ROSENBROCK2)
+            walls_r2.append(w)
+        wr2 = Trip(os.path.join(tmp, "whole_r2.h5"))
+        d, b, env, en = wr2.errors(wref)
+        print(f"  rosenbrock2 (1 kN, 1e-4 m/s), the same controls: median {statistics.median(walls_r2):.2f} s "
+              f"wall ({wr2.steps} steps), {statistics.median(x / y for x, y in zip(walls_r2, walls_d)):.2f} of the "
               f"default's wall time (back-to-back pairs: " +
-              ", ".join(f"{x / y:.2f}" for x, y in zip(walls_m, walls_d)) + f"); against the reference: peak draft "
+              ", ".join(f"{x / y:.2f}" for x, y in zip(walls_r2, walls_d)) + f"); against the reference: peak draft "
               f"{pct(d)}, peak buff {pct(b)}, worst envelope {pct(env)}, energy {pct(en)}")
         if a.whole_draws > 1:
-            mdraws = [wmid]
+            r2_whole = [wr2]
             for k in range(1, a.whole_draws):
-                out = os.path.join(tmp, f"whole_mid_draw{k}.h5")
-                run([hs, "run", TRIP, "-o", out, "-q"] + whole_replay + draw_mass(k) + MIDPOINT)
-                mdraws.append(Trip(out))
-            e = ensemble_errors(mdraws, wrefs[:a.whole_draws])
+                out = os.path.join(tmp, f"whole_r2_draw{k}.h5")
+                run([hs, "run", TRIP, "-o", out, "-q"] + whole_replay + draw_mass(k) + ROSENBROCK2)
+                r2_whole.append(Trip(out))
+            e = ensemble_errors(r2_whole, wrefs[:a.whole_draws])
             print(f"  over the same {a.whole_draws} draws, its median trip: peak draft {pct(e[0])}, peak buff "
                   f"{pct(e[1])}, worst envelope {pct(e[2])}, rms of the envelopes {pct(e[3])}, energy {pct(e[4])}, "
                   f"draft-gear dissipation {pct(e[5])}; one draw: peak buff {pct(e[6])}, worst envelope {pct(e[7])}")

@@ -38,7 +38,8 @@ kN), the largest envelope error of any connection in kN, the worst energy term, 
 the draft-gear dissipation's own error (the energy measure reads a term that small
 against a thousandth of the largest one).
 
-Only the adaptive rosenbrock2 solver has tolerances; other schemes are refused.
+Only the adaptive Rosenbrock schemes (rosenbrock2_midpoint, the default, and rosenbrock2) have
+tolerances; other schemes are refused.
 Exit status: 0 done; 1 a haulsim run failed (its message is shown); 2 bad arguments.
 """
 import argparse
@@ -141,9 +142,10 @@ def main(argv=None):
     try:
         cfg = resolved_scenario(a.haulsim, a.scenario, sets)
         sol = cfg.get("solver", {})
-        if sol.get("scheme", "rosenbrock2") != "rosenbrock2" or not sol.get("adaptive", True):
+        if sol.get("scheme") not in ("rosenbrock2", "rosenbrock2_midpoint") or not sol.get("adaptive", True):
             raise Failure(f"{a.scenario}: solver.scheme = {sol.get('scheme')!r}, adaptive = {sol.get('adaptive')}: "
-                          "only the adaptive rosenbrock2 solver has tolerances to tighten")
+                          "only the adaptive Rosenbrock schemes (rosenbrock2_midpoint, rosenbrock2) have tolerances "
+                          "to tighten")
         base = {k: float(sol[k]) for k in TOLERANCES}
 
         # the run as set, recording its controls

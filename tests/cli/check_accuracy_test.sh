@@ -130,6 +130,6 @@ PYEOF
 [ $rc -eq 1 ] && grep -q "missing.toml" "$TMP/e3.txt" && pass "a missing scenario: exit 1, named" \
   || { bad "missing scenario: exit $rc"; cat "$TMP/e3.txt"; }
 "$PY" "$CA" "$SC" --haulsim "$HS" --set 'solver.scheme="rk4"' > /dev/null 2> "$TMP/e4.txt"; rc=$?
-[ $rc -eq 1 ] && grep -q "only the adaptive rosenbrock2" "$TMP/e4.txt" && pass "rk4 refused: no tolerances" \
+[ $rc -eq 1 ] && grep -q "only the adaptive Rosenbrock schemes" "$TMP/e4.txt" && pass "rk4 refused: no tolerances" \
   || { bad "rk4: exit $rc"; cat "$TMP/e4.txt"; }
 exit $fail

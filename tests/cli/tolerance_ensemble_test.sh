@@ -71,29 +71,30 @@ print("ok: rows, cached draws, the 1 kN row and the floor line match the files" 
 sys.exit(0 if ok else 1)
 PYEOF
 
-# --scheme: the draws run rosenbrock2_midpoint, against the same cached references
-"$PY" "$TE" "$TMP/build" --segment 40 --draws 3 --settings 1:1e-4 --scheme rosenbrock2_midpoint \
-  --keep "$TMP/keep_mid" > "$TMP/out_mid.txt" 2> "$TMP/err_mid.txt"
+# --scheme: the draws run rosenbrock2 (the default is rosenbrock2_midpoint), against
+# the same cached references
+"$PY" "$TE" "$TMP/build" --segment 40 --draws 3 --settings 1:1e-4 --scheme rosenbrock2 \
+  --keep "$TMP/keep_r2" > "$TMP/out_r2.txt" 2> "$TMP/err_r2.txt"
 rc=$?
-[ $rc -eq 0 ] && pass "--scheme rosenbrock2_midpoint: exit 0" || { bad "--scheme: exit $rc"; cat "$TMP/err_mid.txt"; }
-"$PY" - "$TMP/build/bench_cache" "$TMP/keep_mid" "$TMP/keep" "$TMP/out_mid.txt" << 'PYEOF' || fail=1
-import glob, sys
+[ $rc -eq 0 ] && pass "--scheme rosenbrock2: exit 0" || { bad "--scheme: exit $rc"; cat "$TMP/err_r2.txt"; }
+"$PY" - "$TMP/build/bench_cache" "$TMP/keep_r2" "$TMP/keep" "$TMP/out_r2.txt" << 'PYEOF' || fail=1
+import glob, re, sys
 import h5py
-cache, keep_mid, keep, out = sys.argv[1:]
+cache, keep_r2, keep, out = sys.argv[1:]
 ok = True
 if len(glob.glob(f"{cache}/reference_40s*.h5")) != 3:
     print("FAIL: --scheme computed references of its own"); ok = False
 for k in range(3):
-    mid = h5py.File(f"{keep_mid}/m_1_0.0001_{k}.h5")
-    toml = mid.attrs["scenario_resolved_toml"]
+    r2 = h5py.File(f"{keep_r2}/m_1_0.0001_{k}.h5")
+    toml = r2.attrs["scenario_resolved_toml"]
     toml = toml.decode() if isinstance(toml, bytes) else str(toml)
-    if 'scheme = "rosenbrock2_midpoint"' not in toml:
-        print(f"FAIL: draw {k} did not run rosenbrock2_midpoint"); ok = False
-    if mid["summary/steps"][()] == h5py.File(f"{keep}/m_1_0.0001_{k}.h5")["summary/steps"][()]:
+    if 'scheme = "rosenbrock2"' not in toml:
+        print(f"FAIL: draw {k} did not run rosenbrock2"); ok = False
+    if r2["summary/steps"][()] == h5py.File(f"{keep}/m_1_0.0001_{k}.h5")["summary/steps"][()]:
         print(f"FAIL: draw {k} took the default's steps"); ok = False
-if "solver.scheme = rosenbrock2_midpoint" not in open(out).read():
+if not re.search(r"solver\.scheme = rosenbrock2(?!_)", open(out).read()):
     print("FAIL: the table does not say which scheme the draws ran"); ok = False
-print("ok: --scheme ran the draws with rosenbrock2_midpoint against the cached references" if ok else "")
+print("ok: --scheme ran the draws with rosenbrock2 against the cached references" if ok else "")
 sys.exit(0 if ok else 1)
 PYEOF
 

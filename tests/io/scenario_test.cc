@@ -46,9 +46,9 @@ TEST(Scenario, SetOverridesAnyScalarByPath) {
   const Scenario f = LoadScenario(kImpact, {{"solver.error_estimate=filtered"}});
   EXPECT_EQ(f.model.solver.error_estimate, ErrorEstimate::kFiltered);
   EXPECT_NE(f.resolved_toml.find("error_estimate = \"filtered\""), std::string::npos);
-  const Scenario mid = LoadScenario(kImpact, {{"solver.scheme=rosenbrock2_midpoint"}});
-  EXPECT_EQ(mid.model.solver.scheme, IntegrationScheme::kRosenbrock2Midpoint);
-  EXPECT_EQ(LoadScenario(kImpact).model.solver.scheme, IntegrationScheme::kRosenbrock2);  // the default
+  const Scenario ros2 = LoadScenario(kImpact, {{"solver.scheme=rosenbrock2"}});
+  EXPECT_EQ(ros2.model.solver.scheme, IntegrationScheme::kRosenbrock2);
+  EXPECT_EQ(LoadScenario(kImpact).model.solver.scheme, IntegrationScheme::kRosenbrock2Midpoint);  // the default
 }
 
 TEST(Scenario, ResolvedConfigReadsBackToTheSameModel) {

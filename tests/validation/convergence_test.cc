@@ -248,10 +248,14 @@ TEST(Convergence, MidpointSchemeResolvesTheRunInAtLooserTolerances) {
 
 // The filter discounts the stiff components (the friction band's damping above all),
 // so on the run-in case it takes fewer steps than the plain estimate at the default
-// tolerances; with no coupler stiffness or damping in the matrix (every coupler in
-// its slack) it is the identity.
+// tolerances with rosenbrock2, whose gamma damps those components in one step; with
+// no coupler stiffness or damping in the matrix (every coupler in its slack) it is the
+// identity. (With rosenbrock2_midpoint, which hardly damps them, the filter takes more
+// steps here, not fewer: docs/integration.md, "The filtered error estimate".)
 TEST(Convergence, FilteredEstimateTakesFewerStepsWhereTheCouplersAreStiff) {
-  TrainModel plain = RunInModel(1e3), filtered = plain;
+  TrainModel plain = RunInModel(1e3);
+  plain.solver.scheme = IntegrationScheme::kRosenbrock2;
+  TrainModel filtered = plain;
   filtered.solver.error_estimate = ErrorEstimate::kFiltered;
   const TripResult a = RunTrip(plain), b = RunTrip(filtered);
   ASSERT_EQ(a.status, TripStatus::kTimeLimit) << a.message;
