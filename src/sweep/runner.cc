@@ -769,13 +769,17 @@ int RunSweepLocked(const RunPlan& plan, const SweepOptions& o, SweepOutcome* out
       return 4;
     }
     if (g_interrupted) return interrupted(" while the kept histories were replayed (every run is done)");
-    fs::remove(journal);  // everything is in the HDF5 file
+    // The statistics are written into the file in place, so the journal stays until
+    // they are: a kill while they are written may leave the file unreadable, and the
+    // resume rebuilds it from the journal (and writes the statistics again).
     try {
       ComputeStatistics(out, "", false);
     } catch (const std::exception& e) {
-      std::cerr << "error: statistics of " << out << ": " << e.what() << "\n";
+      std::cerr << "error: statistics of " << out << ": " << e.what() << "; every run is in " << out
+                << ", `--resume` writes the statistics again\n";
       return 4;
     }
+    fs::remove(journal);  // everything is in the HDF5 file
     if (!o.quiet) std::cerr << "sweep: statistics written; print them with `haulsim stats " << out << "`\n";
     if (tally.failed == tally.runs && tally.runs > 0)
       std::cerr << "sweep: every run failed (exit 3); the reasons are above and in /runs/message\n";

@@ -345,7 +345,21 @@ class KillTest : public SweepTest {
     }
     kill(pid, SIGKILL);
     waitpid(pid, &ws, 0);
-    EXPECT_TRUE(WIFSIGNALED(ws) && WTERMSIG(ws) == SIGKILL) << tag;
+    if (!WIFSIGNALED(ws)) {  // it exited between the last look and the kill
+      if (rc) *rc = Status(ws);
+      return false;
+    }
+    EXPECT_EQ(WTERMSIG(ws), SIGKILL) << tag;
+    return true;
+  }
+
+  // After a kill that found the journal gone: deleting the journal is the last thing a
+  // sweep does to its files, after every run, history and statistic is in the file,
+  // so the kill landed between that and the exit. Then the file must be whole.
+  bool KilledAfterTheEnd(const std::string& tag, const SweepData& want) {
+    if (fs::exists(journal_)) return false;
+    std::cerr << tag << ": the kill landed after the sweep had finished its files\n";
+    ExpectSameSweep(ReadSweep(out_), want);
     return true;
   }
 
@@ -457,7 +471,7 @@ TEST_F(KillTest, KillNineThenResumeEqualsAnUninterruptedSweep) {
     std::size_t ran = 0;
     EXPECT_TRUE(ParseRan(err1, &ran)) << err1;
     EXPECT_EQ(ran, total - done1) << "a completed run was recomputed";
-  } else {
+  } else if (!KilledAfterTheEnd("resume1", want)) {
     CheckAfterKill("after kill 2", want, &readable);
     const std::size_t done2 = Distinct(JournalRuns(journal_));
     EXPECT_GE(done2, done1);
@@ -529,6 +543,10 @@ TEST_F(KillTest, RepeatedKillsWhileTheWriterFoldsLoseNothing) {
       std::size_t ran = 0;
       ASSERT_TRUE(ParseRan(err, &ran)) << err;
       EXPECT_EQ(ran, total - journaled) << "a completed run was recomputed";
+      finished = true;
+      break;
+    }
+    if (KilledAfterTheEnd(tag, want)) {
       finished = true;
       break;
     }
