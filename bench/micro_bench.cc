@@ -97,7 +97,8 @@ void BM_RightHandSide112(benchmark::State& state) {
 }
 BENCHMARK(BM_RightHandSide112);
 
-// Measures one solver step (the model's scheme, rosenbrock2) of the 112-vehicle train at h = 5 ms.
+// Measures one solver step (the model's scheme: the default, rosenbrock2_midpoint, since item 15 of
+// docs/performance.md; rosenbrock2 before) of the 112-vehicle train at h = 5 ms.
 // Each iteration includes: the EvaluateForces with Jacobian at the current state that Step's
 // contract requires, then Step itself (its stage evaluations and chain solves); every 256
 // iterations also the copy back to the running state (amortized, so the state stays near it).
