@@ -2,14 +2,14 @@
 // docs/integration.md). The state is y = (x, v); the energy work integrals of Eq. (7)
 // are integrated alongside with the same scheme.
 //
-//  * rosenbrock2 (default): the two-stage, L-stable, second-order Rosenbrock method
+//  * rosenbrock2: the two-stage, L-stable, second-order Rosenbrock method
 //    ROS2 of Verwer, Spee, Blom and Hundsdorfer (SIAM J. Sci. Comput. 20, 1999):
 //        W k1 = f(y_n),  W k2 = f(y_n + h k1) - 2 k1,  y_{n+1} = y_n + h (3/2 k1 + 1/2 k2)
 //    with W = I - gamma h J, gamma = 1 + 1/sqrt(2). J holds the coupler stiffness and
 //    damping (the stiff part); ROS2 keeps order 2 for any J (a W-method), so the
 //    resistance and traction terms are left out of J. Because the train is a chain,
 //    W reduces to one symmetric tridiagonal solve per stage: O(n) per step.
-//  * rosenbrock2_midpoint: the same family with the other L-stable gamma,
+//  * rosenbrock2_midpoint (the default): the same family with the other L-stable gamma,
 //    1 - 1/sqrt(2), and the second stage at the step's midpoint (a W-method of order 2:
 //    b1 + b2 = 1, b2 alpha21 = 1/2, b2 gamma21 = -gamma with b = (0, 1), alpha21 = 1/2,
 //    gamma21 = -gamma), written like rosenbrock2 with k2 - k1 for k2:
