@@ -258,14 +258,12 @@ def main():
     if freed:
         print(f"bench: removed {freed / 2**20:.0f} MiB of earlier binaries' references from {cache}", file=sys.stderr)
     tight = REFERENCE_TOLERANCES
-    refs = {}
-    for name, k in (("reference", 0), ("perturbed", 1)):
-        extra = draw_mass(k)
-        path = reference_path(cache, a.segment, stamp, k)
-        if not os.path.exists(path):
-            print(f"bench: computing the {name} for {a.segment:g} s (once)...", file=sys.stderr)
-            run([hs, "run", TRIP, "-o", path, "-q"] + replay + tight + extra)
-        refs[name] = Trip(path)
+    # the reference and its floor (draw 1, the wagons 1e-5 heavier), two at a time
+    names = (("reference", 0), ("perturbed", 1))
+    compute_missing([(reference_path(cache, a.segment, stamp, k),
+                      [hs, "run", TRIP, "-o", reference_path(cache, a.segment, stamp, k), "-q"] + replay + tight +
+                      draw_mass(k)) for _name, k in names], f"the reference and its floor for {a.segment:g} s")
+    refs = {name: Trip(reference_path(cache, a.segment, stamp, k)) for name, k in names}
     ref = refs["reference"]
 
     # the default and the RK4 baseline alternate, run by run, so that a change of the
