@@ -217,7 +217,8 @@ TEST(Convergence, PeakForcesConvergeWithTheFilteredErrorEstimate) { CheckConverg
 // dominated by the integration error (8 to 0.5 kN) the midpoint scheme's are closer in
 // the median at every tolerance; at 4 kN they are closer than rosenbrock2's at the
 // default 1 kN; at the default every envelope is within 3 % in the median model (the
-// target of the default), with fewer steps. Below 0.5 kN both are at the case's own
+// target of the default), with fewer steps; and from 8 kN to the default its own
+// envelopes close in, to the case's level from 4 kN down. Below 0.5 kN both are at the case's own
 // level (about 0.4 % rms, the coast's drift), where the midpoint scheme's medians
 // scatter between 0.4 and 0.9 % over its seven models: no order between the two there.
 TEST(Convergence, MidpointSchemeResolvesTheRunInAtLooserTolerances) {
@@ -233,6 +234,13 @@ TEST(Convergence, MidpointSchemeResolvesTheRunInAtLooserTolerances) {
   EXPECT_LT(b.med[k1].worst, 0.03);
   for (std::size_t t = k1; t < a.tolerances_kN.size(); ++t)
     EXPECT_LT(b.med[t].steps, a.med[t].steps) << "tolerance " << a.tolerances_kN[t] << " kN";
+  // the default scheme's own convergence: from 8 kN to the default the envelopes close
+  // in (rms and worst), and from 4 kN down every setting stays at the case's level,
+  // within 1 % rms in the median (0.4 to 0.9 % measured)
+  EXPECT_LT(b.med[k1].rms, 0.5 * b.med[0].rms);
+  EXPECT_LT(b.med[k1].worst, 0.5 * b.med[0].worst);
+  for (std::size_t t = k4; t < b.med.size(); ++t)
+    EXPECT_LT(b.med[t].rms, 0.01) << "tolerance " << a.tolerances_kN[t] << " kN";
   // the global peaks: within 1e-3 in the median at every setting (rosenbrock2 holds
   // that in every model; single models of the midpoint scheme reach 0.11 % on the buff
   // peak at 4 and 0.5 kN), and within the 1 % target in every model
