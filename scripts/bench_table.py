@@ -10,8 +10,9 @@ practice of LTD codes. Rows:
     simulated seconds, with the recorded controls of the default run replayed, so
     the solvers differ only in their integration: the default solver, RK4 at 1 ms,
     the default with the one-by-one kernels, rosenbrock2 (the default until
-    rosenbrock2_midpoint replaced it), and the reference (rosenbrock2 at 0.01 kN and 1e-6 m/s, cached in build/bench_cache), with the
-    floor: the reference recomputed with the C80 wagons 1e-5 heavier;
+    rosenbrock2_midpoint replaced it), and the reference (rosenbrock2 at 0.01 kN and
+    1e-6 m/s, cached in build/bench_cache), with the floor: the reference recomputed
+    with the C80 wagons 1e-5 heavier;
   - the default's accuracy over an ensemble of draws (wagons 1e-5 k heavier), each
     with a reference of its own: the medians of the draws against the references'
     medians, and one draw against them; and rosenbrock2's over the same draws;
@@ -259,11 +260,10 @@ def main():
         print(f"bench: removed {freed / 2**20:.0f} MiB of earlier binaries' references from {cache}", file=sys.stderr)
     tight = REFERENCE_TOLERANCES
     # the reference and its floor (draw 1, the wagons 1e-5 heavier), two at a time
-    names = (("reference", 0), ("perturbed", 1))
-    compute_missing([(reference_path(cache, a.segment, stamp, k),
-                      [hs, "run", TRIP, "-o", reference_path(cache, a.segment, stamp, k), "-q"] + replay + tight +
-                      draw_mass(k)) for _name, k in names], f"the reference and its floor for {a.segment:g} s")
-    refs = {name: Trip(reference_path(cache, a.segment, stamp, k)) for name, k in names}
+    paths = {name: (reference_path(cache, a.segment, stamp, k), k) for name, k in (("reference", 0), ("perturbed", 1))}
+    compute_missing([(path, [hs, "run", TRIP, "-o", path, "-q"] + replay + tight + draw_mass(k))
+                     for path, k in paths.values()], f"the reference and its floor for {a.segment:g} s")
+    refs = {name: Trip(path) for name, (path, _k) in paths.items()}
     ref = refs["reference"]
 
     # the default and the RK4 baseline alternate, run by run, so that a change of the

@@ -46,7 +46,7 @@ enum class ErrorEstimate { kPlain, kFiltered };
 const char* ErrorEstimateName(ErrorEstimate e);
 
 struct SolverOptions {
-  IntegrationScheme scheme = IntegrationScheme::kRosenbrock2Midpoint;  // the default since issue 10
+  IntegrationScheme scheme = IntegrationScheme::kRosenbrock2Midpoint;  // docs/performance.md, item 15
   ErrorEstimate error_estimate = ErrorEstimate::kPlain;
   double step_s = 0.005;         // the step (fixed schemes); adaptive: the first step tried
   double max_step_s = 0.5;       // adaptive: the largest step

@@ -456,7 +456,8 @@ Scenario LoadScenarioText(const std::string& text, const std::string& path, cons
   // solver
   Reader sol = top.Sub("solver");
   const std::string scheme =
-      sol.Str("scheme", "rosenbrock2_midpoint", {"rosenbrock2", "rosenbrock2_midpoint", "rk4", "symplectic_euler"});
+      sol.Str("scheme", SchemeName(SolverOptions{}.scheme),  // the engine's default
+              {"rosenbrock2", "rosenbrock2_midpoint", "rk4", "symplectic_euler"});
   m.solver.scheme = scheme == "rk4"                    ? IntegrationScheme::kRungeKutta4
                     : scheme == "symplectic_euler"     ? IntegrationScheme::kSymplecticEuler
                     : scheme == "rosenbrock2_midpoint" ? IntegrationScheme::kRosenbrock2Midpoint
