@@ -423,26 +423,35 @@ def main():
                   f"{pct(e[1])}, worst envelope {pct(e[2])}, rms of the envelopes {pct(e[3])}, energy {pct(e[4])}, "
                   f"draft-gear dissipation {pct(e[5])}; one draw: peak buff {pct(e[6])}, worst envelope {pct(e[7])}")
 
-    # sweep throughput with 1 and 2 threads
+    # sweep throughput with 1 and 2 threads: 64 DP emergency stops, about 6 s on 2
+    # threads (16 stops, 2 s, let the machine's swings move single pairs by 10 points)
+    n_stops = 64
     study = os.path.join(tmp, "threads.toml")
     with open(study, "w") as f:
         f.write(f'scenario = "{os.path.join(ROOT, "studies", "emergency_stop", "dp.toml")}"\n'
-                'set = ["solver.max_time_s=60", "solver.output_interval_s=5"]\nseed = 1\ndesign = "lhs"\nsamples = 16\n'
-                'outputs = ["max_buff_force", "max_draft_force"]\n'
+                'set = ["solver.max_time_s=60", "solver.output_interval_s=5"]\nseed = 1\ndesign = "lhs"\n'
+                f'samples = {n_stops}\noutputs = ["max_buff_force", "max_draft_force"]\n'
                 '[[parameter]]\npath = "draft_gears.MT2.slack_mm"\nmin = 5.0\nmax = 25.0\n')
-    # 1 and 2 threads alternate, so that a change of the machine's speed during the
-    # measurement (other jobs) falls on both alike; the efficiency is the median of
-    # the pairs' ratios, each pair measured back to back
-    walls = {1: [], 2: []}
+
+    def sweep_wall(th):
+        w, _p = run([hs, "sweep", study, "-o", os.path.join(tmp, f"th{th}.h5"), "-q", "--overwrite", "--threads", str(th)])
+        return w
+
+    # 1 and 2 threads alternate, starting and ending on 1 thread (1, 2, 1, 2, ..., 1);
+    # each 2-thread run is compared with the mean of the 1-thread runs either side of
+    # it, so that a steady drift of the machine's speed (other jobs) cancels; the
+    # efficiency is the median of those ratios
+    one = [sweep_wall(1)]
+    two = []
     for _ in range(a.runs):
-        for th in (1, 2):
-            w, _p = run([hs, "sweep", study, "-o", os.path.join(tmp, f"th{th}.h5"), "-q", "--overwrite", "--threads", str(th)])
-            walls[th].append(w)
-    rate = {th: 16 / statistics.median(walls[th]) for th in walls}
-    eff = statistics.median(w1 / (2.0 * w2) for w1, w2 in zip(walls[1], walls[2]))
-    print(f"\nsweep of 16 DP emergency stops: {rate[1]:.2f} runs/s on 1 thread, {rate[2]:.2f} runs/s on 2 threads, "
-          f"parallel efficiency {100 * eff:.0f} % (median of {a.runs} back-to-back pairs: "
-          + ", ".join(f"{100 * w1 / (2.0 * w2):.0f} %" for w1, w2 in zip(walls[1], walls[2])) + ")")
+        two.append(sweep_wall(2))
+        one.append(sweep_wall(1))
+    ratios = [0.5 * (one[k] + one[k + 1]) / (2.0 * two[k]) for k in range(a.runs)]
+    rate = {1: n_stops / statistics.median(one), 2: n_stops / statistics.median(two)}
+    eff = statistics.median(ratios)
+    print(f"\nsweep of {n_stops} DP emergency stops: {rate[1]:.2f} runs/s on 1 thread, {rate[2]:.2f} runs/s on 2 "
+          f"threads, parallel efficiency {100 * eff:.0f} % (median of {a.runs} 2-thread runs, each against the "
+          "1-thread runs either side: " + ", ".join(f"{100 * r:.0f} %" for r in ratios) + ")")
 
     if not a.quick:
         # a sweep of whole trips on 2 threads, scalar outputs only (no histories), as a
