@@ -182,29 +182,54 @@ class Median(Trip):
     spread of outcomes rather than one value; its median is what a tolerance can be
     said to converge."""
 
+    STAT = staticmethod(np.median)
+
     def __init__(self, trips):  # pylint: disable=super-init-not-called
-        self.steps = int(np.median([t.steps for t in trips]))
+        stat = self.STAT
+        self.steps = int(stat([t.steps for t in trips]))
         self.time = trips[0].time
         self.n = trips[0].n
-        self.draft = float(np.median([t.draft for t in trips]))
-        self.buff = float(np.median([t.buff for t in trips]))
-        self.env_max = np.median([t.env_max for t in trips], axis=0)
-        self.env_min = np.median([t.env_min for t in trips], axis=0)
-        self.energy = {k: float(np.median([t.energy[k] for t in trips])) for k in trips[0].energy}
+        self.draft = float(stat([t.draft for t in trips]))
+        self.buff = float(stat([t.buff for t in trips]))
+        self.env_max = stat([t.env_max for t in trips], axis=0)
+        self.env_min = stat([t.env_min for t in trips], axis=0)
+        self.energy = {k: float(stat([t.energy[k] for t in trips])) for k in trips[0].energy}
+
+
+class Mean(Median):
+    """The same with the mean over the draws. Some connections' envelopes fall in two
+    modes from draw to draw (a run-in that does or does not reach them at full
+    strength). Their median jumps between the modes with the count of draws in each;
+    their mean moves by a twelfth of the gap per draw (12 draws). So the mean trip's
+    worst envelope is the steadier figure of the two; both are reported."""
+
+    STAT = staticmethod(np.mean)
 
 
 def ensemble_errors(draws, refs):
     """Errors of an ensemble against its references' (same draws, same controls):
     (peak draft, peak buff, worst envelope, rms of the envelopes, worst energy term,
     draft-gear dissipation) of the median trip against the references' median trip,
-    then (peak buff, worst envelope) of one draw against it, the median over the draws.
-    The first six are what the tolerance leaves in the outcome's centre; the last two
+    then (peak buff, worst envelope) of one draw against it, the median over the draws,
+    and last the worst envelope of the mean trip against the references' mean trip.
+    The first six are what the tolerance leaves in the outcome's centre; the next two
     are what one run may be off, the trip's own spread included."""
     m, r = Median(draws), Median(refs)
     d, b, env, en = m.errors(r)
     one = np.array([t.errors(r)[1:3] for t in draws])
+    env_mean = Mean(draws).errors(Mean(refs))[2]
     return (d, b, env, m.rms_envelope_error(r), en, m.dissipation_error(r),
-            float(np.median(one[:, 0])), float(np.median(one[:, 1])))
+            float(np.median(one[:, 0])), float(np.median(one[:, 1])), env_mean)
+
+
+def halves_resolution(refs):
+    """What an ensemble's median (and mean) trip resolves: the worst envelope
+    difference between the median trips of the even and the odd draws of REFS, then
+    the same for their mean trips. Two halves of one ensemble of references differ
+    only by the trip's own sensitivity, so a difference of this size between rows
+    is not resolved."""
+    even, odd = refs[0::2], refs[1::2]
+    return Median(even).errors(Median(odd))[2], Mean(even).errors(Mean(odd))[2]
 
 
 CACHE_NAME = re.compile(r"_(\d+)(?:_[0-9a-f]{10})?\.h5$")  # ..._STAMP.h5 or ..._STAMP_SETHASH.h5
@@ -338,7 +363,7 @@ def main():
               f"against the references of the same draws:")
         print(f"  medians of the draws against the references' medians: peak draft {pct(e[0])}, peak buff {pct(e[1])}, "
               f"worst envelope {pct(e[2])}, rms of the envelopes {pct(e[3])}, energy {pct(e[4])}, "
-              f"draft-gear dissipation {pct(e[5])}")
+              f"draft-gear dissipation {pct(e[5])}; the mean trip's worst envelope {pct(e[8])}")
         print(f"  one draw against the references' medians (median over the draws): peak buff {pct(e[6])}, "
               f"worst envelope {pct(e[7])}")
         print(f"  the references' own draws against their medians (the floor): peak buff {pct(floor[6])}, "
@@ -348,8 +373,8 @@ def main():
         print(f"  rosenbrock2 over the same draws ({statistics.median(t.steps for t in r2_draws):.0f} steps "
               f"in the median, the default {statistics.median(t.steps for t in draws):.0f}): peak draft {pct(em[0])}, "
               f"peak buff {pct(em[1])}, worst envelope {pct(em[2])}, rms of the envelopes {pct(em[3])}, energy "
-              f"{pct(em[4])}, draft-gear dissipation {pct(em[5])}; one draw: peak buff {pct(em[6])}, worst envelope "
-              f"{pct(em[7])}")
+              f"{pct(em[4])}, draft-gear dissipation {pct(em[5])}, the mean trip's worst envelope {pct(em[8])}; "
+              f"one draw: peak buff {pct(em[6])}, worst envelope {pct(em[7])}")
 
     if not a.quick:
         # the whole trip, recording its controls (a replay is bit-identical to the run),
@@ -392,7 +417,8 @@ def main():
             floor = ensemble_errors(wrefs[:a.whole_draws], wrefs[:a.whole_draws])
             print(f"  over {a.whole_draws} draws (C80 wagons 1e-5 k heavier), the median trip against the references' "
                   f"median trip: peak draft {pct(e[0])}, peak buff {pct(e[1])}, worst envelope {pct(e[2])}, rms of "
-                  f"the envelopes {pct(e[3])}, energy {pct(e[4])}, draft-gear dissipation {pct(e[5])}; one draw: peak "
+                  f"the envelopes {pct(e[3])}, energy {pct(e[4])}, draft-gear dissipation {pct(e[5])}, the mean trip's "
+                  f"worst envelope {pct(e[8])}; one draw: peak "
                   f"buff {pct(e[6])}, worst envelope {pct(e[7])}; the references' own draws: {pct(floor[6])} and "
                   f"{pct(floor[7])}")
 
@@ -421,7 +447,8 @@ def main():
             e = ensemble_errors(r2_whole, wrefs[:a.whole_draws])
             print(f"  over the same {a.whole_draws} draws, its median trip: peak draft {pct(e[0])}, peak buff "
                   f"{pct(e[1])}, worst envelope {pct(e[2])}, rms of the envelopes {pct(e[3])}, energy {pct(e[4])}, "
-                  f"draft-gear dissipation {pct(e[5])}; one draw: peak buff {pct(e[6])}, worst envelope {pct(e[7])}")
+                  f"draft-gear dissipation {pct(e[5])}, the mean trip's worst envelope {pct(e[8])}; one draw: peak buff "
+                  f"{pct(e[6])}, worst envelope {pct(e[7])}")
 
     # sweep throughput with 1 and 2 threads: 64 DP emergency stops, about 6 s on 2
     # threads (16 stops, 2 s, let the machine's swings move single pairs by 10 points)

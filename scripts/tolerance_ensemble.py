@@ -14,7 +14,11 @@ scripts/bench_table.py) and the draft-gear dissipation's own error (the energy
 measure reads a term that small against a thousandth of the largest one). Then what
 one draw is off against the references' medians (the median over the draws), for
 the peak buff and the worst envelope, and the same for the references' own draws:
-the floor that the trip's sensitivity sets.
+the floor that the trip's sensitivity sets. The last column is the worst envelope of
+the draws' mean trip against the references' mean trip: steadier than the median's
+where a connection's envelope falls in two modes from draw to draw (bench_table.Mean).
+A last line gives what the ensemble resolves: the references' even draws against
+their odd draws, for the median and the mean trips.
 
 Usage: tolerance_ensemble.py BUILD_DIR [--segment S] [--draws K]
                              [--settings F:R,F:R,...]   (force kN : tolerance_mps)
@@ -35,7 +39,7 @@ import tempfile
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_table import (REFERENCE_TOLERANCES, TRIP, Trip, draw_mass, ensemble_errors,  # noqa: E402
+from bench_table import (REFERENCE_TOLERANCES, TRIP, Trip, draw_mass, ensemble_errors, halves_resolution,  # noqa: E402
                          prune_cache, reference_path, replayed_segment)
 
 
@@ -113,7 +117,7 @@ def main():
               + (f"; the draws with solver.scheme = {a.scheme}" if a.scheme else "") + "\n")
         hdr = (f"{'force kN':>9s} {'tol m/s':>8s} {'steps':>9s} {'peak draft':>11s} {'peak buff':>10s} "
                f"{'worst env.':>11s} {'rms env.':>9s} {'energy':>8s} {'gear diss.':>11s} | "
-               f"{'one: buff':>10s} {'one: env.':>10s}")
+               f"{'one: buff':>10s} {'one: env.':>10s} | {'mean: env.':>10s}")
         print(hdr)
         print("-" * len(hdr))
         for s in settings:
@@ -121,9 +125,13 @@ def main():
             e = ensemble_errors(draws, refs)
             print(f"{s[0]:9g} {s[1]:8g} {np.median([t.steps for t in draws]):9.0f} {100 * e[0]:9.3f} % "
                   f"{100 * e[1]:8.2f} % {100 * e[2]:9.2f} % {100 * e[3]:7.2f} % {100 * e[4]:6.3f} % "
-                  f"{100 * e[5]:9.3f} % | {100 * e[6]:8.2f} % {100 * e[7]:8.2f} %", flush=True)
+                  f"{100 * e[5]:9.3f} % | {100 * e[6]:8.2f} % {100 * e[7]:8.2f} % | {100 * e[8]:8.2f} %", flush=True)
         label = "floor: the references' own draws"
         print(f"{label:<{hdr.index('|')}s}| {100 * floor[6]:8.2f} % {100 * floor[7]:8.2f} %")
+        if a.draws >= 4:
+            half_median, half_mean = halves_resolution(refs)
+            print(f"resolution: the median trips of the references' even and odd draws differ by "
+                  f"{100 * half_median:.2f} % at their worst envelope, their mean trips by {100 * half_mean:.2f} %")
 
 
 if __name__ == "__main__":

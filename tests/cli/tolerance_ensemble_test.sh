@@ -67,6 +67,14 @@ cells = row.split()
 want_row = (steps, f"{100 * abs(dbuff - med) / max(med, 1e3):.2f}", f"{env:.2f}")
 if len(cells) < 9 or (int(cells[2]), cells[5], cells[7]) != want_row:
     print(f"FAIL: the 1 kN row {row!r}: expected steps, peak buff and worst envelope {want_row}"); ok = False
+# the last column: the mean trip's worst envelope, against the references' mean trip
+rmx, rmn = emax.mean(0), emin.mean(0)
+rscale = np.maximum(np.maximum(np.abs(rmx), np.abs(rmn)), 1.0)
+amx = np.mean([f["envelopes/connection_max_force"][:] for f in files], 0)
+amn = np.mean([f["envelopes/connection_min_force"][:] for f in files], 0)
+want_mean = f"{100 * np.max(np.maximum(np.abs(amx - rmx), np.abs(amn - rmn)) / rscale):.2f}"
+if len(cells) < 2 or cells[-2] != want_mean:
+    print(f"FAIL: the 1 kN row {row!r}: expected the mean trip's worst envelope {want_mean} % last"); ok = False
 print("ok: rows, cached draws, the 1 kN row and the floor line match the files" if ok else "")
 sys.exit(0 if ok else 1)
 PYEOF
