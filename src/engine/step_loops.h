@@ -104,17 +104,19 @@ inline void FilterRhs(std::size_t n, double gh, const double* __restrict M, cons
 // The new state. With the filtered estimate (gh_filter = g h), ev holds the velocity
 // part of W^-1 e (the solve of FilterRhs), and ex += g h ev completes its position
 // part; with the plain one (gh_filter = 0), ex and ev are e as Errors left it. Each
-// velocity's error over its tolerance (against the velocity at the step's start),
+// velocity's error over its tolerance (against the velocity at the step's start:
+// tol_v + rel |v|, with tol_near in place of tol_v for a vehicle slower than v_near),
 // the start positions kept, y += h (b1 k1 + b2 k2). Returns the largest ratio.
 inline double Update(std::size_t n, double h, double b1, double b2, double gh_filter, double tol_v, double rel,
-                     const double* __restrict k1x, const double* __restrict k1v, const double* __restrict k2x,
-                     const double* __restrict k2v, double* __restrict ex, const double* __restrict ev,
-                     double* __restrict ratio, double* __restrict x_start, double* __restrict x,
-                     double* __restrict v) {
+                     double v_near, double tol_near, const double* __restrict k1x, const double* __restrict k1v,
+                     const double* __restrict k2x, const double* __restrict k2v, double* __restrict ex,
+                     const double* __restrict ev, double* __restrict ratio, double* __restrict x_start,
+                     double* __restrict x, double* __restrict v) {
   if (gh_filter != 0.0)
     for (std::size_t i = 0; i < n; ++i) ex[i] += gh_filter * ev[i];
   for (std::size_t i = 0; i < n; ++i) {
-    ratio[i] = __builtin_fabs(ev[i]) / (tol_v + rel * __builtin_fabs(v[i]));
+    const double speed = __builtin_fabs(v[i]);
+    ratio[i] = __builtin_fabs(ev[i]) / ((speed < v_near ? tol_near : tol_v) + rel * speed);
     x_start[i] = x[i];
     x[i] += h * (b1 * k1x[i] + b2 * k2x[i]);
     v[i] += h * (b1 * k1v[i] + b2 * k2v[i]);

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "engine/forces.h"
 #include "io/scenario.h"
@@ -21,7 +22,8 @@ const std::string kDp = std::string(HAULSIM_SOURCE_DIR) + "/studies/emergency_st
 
 // The emergency stop on a straight 6 km route of constant grade (per mille, + rising),
 // the brake released at release_s (never if < 0), run to 400 s, sampled every second.
-TripResult StopOnGrade(double grade_per_mille, double release_s, testing::Recorder& rec) {
+TripResult StopOnGrade(double grade_per_mille, double release_s, testing::Recorder& rec,
+                       const std::vector<std::string>& more = {}) {
   const auto dir = std::filesystem::temp_directory_path();
   const std::string route = (dir / "haulsim_standstill_route.csv").string();
   const std::string sched = (dir / "haulsim_standstill_schedule.csv").string();
@@ -34,9 +36,12 @@ TripResult StopOnGrade(double grade_per_mille, double release_s, testing::Record
     if (release_s >= 0.0) s << release_s << ",0,0,0,0,0\n";
     s << "400," << "0,0,0," << (release_s >= 0.0 ? 0 : 1) << ",0\n";
   }
-  const io::Scenario sc = io::LoadScenario(
-      kDp, {{"route.file=\"" + route + "\"", "driving.schedule_file=\"" + sched + "\"", "solver.max_time_s=400",
-             "solver.output_interval_s=1"}});
+  std::vector<std::string> sets = {"route.file=\"" + route + "\"", "driving.schedule_file=\"" + sched + "\"",
+                                    "solver.max_time_s=400", "solver.output_interval_s=1"};
+  sets.insert(sets.end(), more.begin(), more.end());
+  io::ScenarioOptions opts;
+  opts.overrides = sets;
+  const io::Scenario sc = io::LoadScenario(kDp, opts);
   return RunTrip(sc.model, &rec);
 }
 
@@ -75,6 +80,27 @@ TEST(Standstill, ReleasedBelowTheStartingResistanceStaysAtRest) {
   for (std::size_t k = 200; k <= 400; ++k)
     for (double v : rec.v[k]) ASSERT_EQ(v, 0.0) << "t = " << rec.t[k];
   EXPECT_LT(std::abs(r.energy.balance_residual), 1e-6 * r.energy.LargestComponent());
+}
+
+// Whether a vehicle sticks is decided on the rest band (1 mm/s): near rest the
+// velocities' local error is held to a tenth of it, whatever tolerance_mps says
+// (docs/integration.md, "Error control"). Without that, a velocity tolerance of 2e-4
+// m/s or more let a group of wagons leave the band while the released gears settled,
+// and the whole train ran away down the 3 per mille grade (658 m by 400 s at 4e-4).
+TEST(Standstill, StickDecisionDoesNotDependOnTheVelocityTolerance) {
+  for (const char* tol : {"2e-4", "1e-3", "1e-2"}) {
+    testing::Recorder rec;
+    const TripResult r =
+        StopOnGrade(-3.0, 100.0, rec, {std::string("solver.tolerance_mps=") + tol, "solver.force_tolerance_kN=8"});
+    ASSERT_NE(r.status, TripStatus::kDiverged) << r.message;
+    ASSERT_EQ(rec.t.size(), 401u);
+    EXPECT_LT(LargestMove(rec, 100, 400), 1e-3) << "tolerance_mps " << tol;
+    for (double v : rec.v[400]) EXPECT_EQ(v, 0.0) << "tolerance_mps " << tol;
+    // and on the steeper grade it still starts
+    testing::Recorder rec5;
+    StopOnGrade(-5.0, 100.0, rec5, {std::string("solver.tolerance_mps=") + tol, "solver.force_tolerance_kN=8"});
+    for (double v : rec5.v[400]) EXPECT_GT(v, 1.0) << "tolerance_mps " << tol;
+  }
 }
 
 TEST(Standstill, ReleasedAboveTheStartingResistanceStarts) {
