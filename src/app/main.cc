@@ -139,6 +139,15 @@ int Main(int argc, char** argv) {
                    run.from_sweep.c_str());
       return 2;
     }
+    if (!run.from_sweep.empty() && !run.overrides.empty()) {
+      // a replayed run takes the sweep's values exactly; an override would be silently
+      // dropped or give a run the sweep never made
+      std::fprintf(stderr,
+                   "error: --set %s: not allowed with --from-sweep %s (the run replays the sweep's values exactly); "
+                   "to change a value, run the scenario with --set, or add it to the study's set and run the sweep\n",
+                   run.overrides.front().c_str(), run.from_sweep.c_str());
+      return 2;
+    }
     if (run.from_sweep.empty() && run_opt->count() > 0) {
       std::fprintf(stderr, "error: --run is only for --from-sweep FILE (replaying run K of a sweep)\n");
       return 2;

@@ -194,6 +194,15 @@ CHECKS=('[ ! -e trip.h5 ] && [ ! -e trip.h5.partial ]|a trip file was left behin
 expect run_from_sweep_without_run 2 "$HAULSIM" run --from-sweep sweep.h5 -o trip.h5 -q
 
 new_case
+study_head > study.toml
+echo "$SLACK" >> study.toml
+"$HAULSIM" sweep study.toml -o sweep.h5 -q > /dev/null 2>&1
+FRAGS=("--set solver.force_tolerance_kN=4: not allowed with --from-sweep sweep.h5" "replays the sweep's values exactly")
+CHECKS=('[ ! -e trip.h5 ] && [ ! -e trip.h5.partial ]|a trip file was left behind')
+expect run_from_sweep_with_set 2 "$HAULSIM" run --from-sweep sweep.h5 --run 0 --set solver.force_tolerance_kN=4 \
+  -o trip.h5 -q
+
+new_case
 "$HAULSIM" run "$BASE" --set solver.max_time_s=2 -o trip.h5 -q > /dev/null 2>&1
 cp trip.h5 before.h5
 FRAGS=("trip.h5: this is not a sweep file" "trip file" "haulsim sweep")
