@@ -66,6 +66,7 @@ add_test(NAME cli_route COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/route_test.
 add_test(NAME cli_plot_trip COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/plot_trip_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_check_accuracy COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_accuracy_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_tolerance_ensemble COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/tolerance_ensemble_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_sweep_accuracy COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep_accuracy_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_kernels COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/kernels_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_params COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/params_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/report_test.sh $<TARGET_FILE:haulsim> ${PROJECT_SOURCE_DIR})
