@@ -17,13 +17,13 @@ practice of LTD codes. Rows:
     with a reference of its own: the medians of the draws against the references'
     medians, and one draw against them; and rosenbrock2's over the same draws;
   - the whole trip with the default solver (wall time), against a reference with
-    tolerances 400 times tighter replaying its controls, and that reference's floor;
+    tolerances 100 times tighter replaying its controls, and that reference's floor;
     then over WHOLE_DRAWS draws, the median trip against the references' median trip;
     and rosenbrock2 on the same controls (its wall time against the
     default's, back to back) and draws;
   - sweep throughput with 1 and 2 threads, and the parallel efficiency;
   - a sweep of 8 whole trips on 2 threads, and the time 1,000 would take at its rate,
-    with the default tolerances and with 8 kN and 8e-4 m/s;
+    with the default tolerances and with 2 kN and 2e-4 m/s;
   - peak resident memory of a 1,000-run and a 10,000-run scalar sweep.
 
 Usage: bench_table.py BUILD_DIR [--runs N] [--segment S] [--quick] [--ensemble K] [--whole-draws K]
@@ -133,16 +133,13 @@ class Trip:
 
 
 # the other Rosenbrock scheme, the default until rosenbrock2_midpoint took its place
-# (docs/integration.md, "rosenbrock2_midpoint"), at the tolerances it was the default
-# with and is characterised at: 1 kN and 1e-4 m/s (the defaults until 9a489c3)
-SCHEME_ROSENBROCK2 = ["--set", 'solver.scheme="rosenbrock2"']
-ROSENBROCK2 = SCHEME_ROSENBROCK2 + ["--set", "solver.force_tolerance_kN=1", "--set", "solver.tolerance_mps=1e-4"]
+# (docs/integration.md, "rosenbrock2_midpoint"), at the default tolerances
+ROSENBROCK2 = ["--set", 'solver.scheme="rosenbrock2"']
 
 # the references (the segment's and the whole trip's): rosenbrock2 with tolerances 100
-# times tighter than 1 kN and 1e-4 m/s (400 times tighter than the defaults); the scheme
-# is pinned, so the references are the ones measured before the default changed, and no
-# scheme is measured against itself
-REFERENCE_TOLERANCES = SCHEME_ROSENBROCK2 + ["--set", "solver.force_tolerance_kN=0.01", "--set", "solver.tolerance_mps=1e-6",
+# times tighter than the default; the scheme is pinned, so the references are the ones
+# measured before the default changed, and no scheme is measured against itself
+REFERENCE_TOLERANCES = ROSENBROCK2 + ["--set", "solver.force_tolerance_kN=0.01", "--set", "solver.tolerance_mps=1e-6",
                                       "--set", "solver.relative_tolerance=1e-6"]
 
 
@@ -277,7 +274,7 @@ def main():
     # the controls of the default run, replayed by every solver
     replay = replayed_segment(hs, tmp, a.segment)
 
-    # reference: tolerances 400 times tighter than the default (cached by segment
+    # reference: tolerances 100 times tighter than the default (cached by segment
     # length and binary time); and the same with the C80 wagons 1e-5 heavier (1 kg in
     # 100 t: the ensemble's draw 1, shared with it), whose difference from the
     # reference is the floor below which no solver's error means anything: the
@@ -300,7 +297,7 @@ def main():
     # (the third row: the default with the one-by-one code of processors without AVX2,
     # HAULSIM_KERNELS=scalar; its results are the default's to the bit)
     scalar_env = dict(os.environ, HAULSIM_KERNELS="scalar")
-    solvers = [("default (ros2_midpoint, 4 kN, 4e-4)", [], None),
+    solvers = [("default (ros2_midpoint, 1 kN, 1e-4)", [], None),
                ("RK4, fixed 1 ms (baseline)", ["--set", "solver.scheme=rk4", "--set", "solver.adaptive=false",
                                                "--set", "solver.step_s=0.001", "--set", "solver.min_step_s=1e-6"],
                 None),
@@ -381,8 +378,8 @@ def main():
 
     if not a.quick:
         # the whole trip, recording its controls (a replay is bit-identical to the run),
-        # against a reference with tolerances 400 times tighter replaying them (100 times
-        # until the defaults of 9a489c3, 16 times until rosenbrock2_midpoint was added: those were 5 to 6 % off at connections 34
+        # against a reference with tolerances 100 times tighter replaying them (16 times
+        # until rosenbrock2_midpoint was added: those were 5 to 6 % off at connections 34
         # and 35, docs/integration.md), and its
         # floor (as scripts/check_accuracy.py does); both cached by binary time
         whole_ctl = os.path.join(tmp, "whole_controls.csv")
@@ -406,7 +403,7 @@ def main():
               f"{whole.steps * whole.n / med:.3e} vehicle-steps/s)")
         d, b, env, en = whole.errors(wref)
         fd, fb, fenv, fen = wpert.errors(wref)
-        print(f"  against a reference 400 times tighter ({wref.steps} steps, its controls replayed): peak draft "
+        print(f"  against a reference 100 times tighter ({wref.steps} steps, its controls replayed): peak draft "
               f"{pct(d)}, peak buff {pct(b)}, worst envelope {pct(env)}, energy {pct(en)}\n"
               f"  floor (that reference, C80 wagons +1e-5): peak draft {pct(fd)}, peak buff {pct(fb)}, "
               f"worst envelope {pct(fenv)}, energy {pct(fen)}")
@@ -494,7 +491,7 @@ def main():
                     '[[parameter]]\npath = "draft_gears.MT2.slack_mm"\nmin = 8.8\nmax = 10.8\n')
         # and the same sweep with the looser tolerances docs/integration.md offers for
         # whole-trip sweeps that read peaks and energy (not the default), alternating
-        loose = ["--set", 'set=["solver.force_tolerance_kN=8", "solver.tolerance_mps=8e-4"]']
+        loose = ["--set", 'set=["solver.force_tolerance_kN=2", "solver.tolerance_mps=2e-4"]']
         walls = {"default": [], "loose": []}
         for _ in range(2):
             for name, extra in (("default", []), ("loose", loose)):
@@ -504,7 +501,7 @@ def main():
         w, wl = min(walls["default"]), min(walls["loose"])
         print(f"\nsweep of {n_trips} whole case-study trips (MT2 slack 8.8 to 10.8 mm), 2 threads, scalar outputs: "
               f"{w:.1f} s wall, {w / n_trips:.2f} s per trip; 1,000 trips at that rate: {1000 * w / n_trips / 60:.0f} min")
-        print(f"  the same at 8 kN and 8e-4 m/s (not the default; docs/integration.md): {wl:.1f} s wall, "
+        print(f"  the same at 2 kN and 2e-4 m/s (not the default; docs/integration.md): {wl:.1f} s wall, "
               f"{wl / w:.2f} of the default's; 1,000 trips at that rate: {1000 * wl / n_trips / 60:.0f} min "
               f"(the faster of two alternating runs each: " + ", ".join(f"{x:.1f}" for x in walls["default"]) +
               " s and " + ", ".join(f"{x:.1f}" for x in walls["loose"]) + " s)")

@@ -54,9 +54,9 @@ struct SolverOptions {
   // every velocity must stay within tolerance_mps + relative_tolerance |v|, and the
   // local error of every connection force within force_tolerance_N.
   bool adaptive = true;
-  double tolerance_mps = 4e-4;  // with force_tolerance_N: docs/integration.md, "The default tolerances"
+  double tolerance_mps = 1e-4;
   double relative_tolerance = 1e-4;
-  double force_tolerance_N = 4000.0;
+  double force_tolerance_N = 1000.0;
   double min_step_s = 1e-6;
   // Stick/slip (docs/model.md): a vehicle slower than this whose net driving force is
   // within its hold is brought to rest and held (a velocity band around zero, after

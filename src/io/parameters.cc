@@ -342,11 +342,11 @@ void AddSolverBindings(TableBuilder& t) {
   t.Train(s, "step_s", "s", "s", kOne, OpenLo(0, 0.1), 0.005, "the step (fixed schemes); adaptive: the first step tried",
           HS_TRAIN(solver.step_s));
   t.Train(s, "max_step_s", "s", "s", kOne, OpenLo(0, 10), 0.5, "adaptive: the largest step", HS_TRAIN(solver.max_step_s));
-  t.Train(s, "tolerance_mps", "m/s", "m/s", kOne, OpenLo(0, 1), 4e-4, "adaptive: absolute local error of every velocity",
+  t.Train(s, "tolerance_mps", "m/s", "m/s", kOne, OpenLo(0, 1), 1e-4, "adaptive: absolute local error of every velocity",
           HS_TRAIN(solver.tolerance_mps));
   t.Train(s, "relative_tolerance", "", "1", kOne, Closed(0, 1), 1e-4, "adaptive: relative local error of every velocity",
           HS_TRAIN(solver.relative_tolerance));
-  t.Train(s, "force_tolerance_kN", "kN", "N", kKilo, OpenLo(0, 1000), 4.0,
+  t.Train(s, "force_tolerance_kN", "kN", "N", kKilo, OpenLo(0, 1000), 1.0,
           "adaptive: local error of every connection force in one step", HS_TRAIN(solver.force_tolerance_N));
   t.Train(s, "rest_speed_mps", "m/s", "m/s", kOne, Closed(0, 0.1), 1e-3,
           "stick/slip: a vehicle slower than this, with its net force within its hold, is brought to rest",

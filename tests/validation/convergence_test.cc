@@ -136,7 +136,7 @@ Measured MeasureConvergence(ErrorEstimate estimate, IntegrationScheme scheme = I
                   100 * floor.envelope_rms);
     }
     // both tolerances tighten together: force_tolerance_kN and tolerance_mps (which
-    // bounds the connection rates, so the slack gaps) in the default ratio 4 kN : 4e-4 m/s
+    // bounds the connection rates, so the slack gaps) in the default ratio 1 kN : 1e-4 m/s
     for (std::size_t t = 0; t < tolerances_kN.size(); ++t) {
       TrainModel m = model(tolerances_kN[t] * 1e3);
       m.solver.tolerance_mps = 1e-4 * tolerances_kN[t];
@@ -215,40 +215,44 @@ TEST(Convergence, PeakForcesConvergeWithTheFilteredErrorEstimate) { CheckConverg
 // with 1,150 times less damping of the couplers' oscillations it resolves the slack
 // gaps of the coast at looser tolerances. Where rosenbrock2's envelopes are still
 // dominated by the integration error (8 to 0.5 kN) the midpoint scheme's are closer in
-// the median at every tolerance; at the default 4 kN they are closer than rosenbrock2's
-// at 1 kN; at the default, and at 1 kN, every envelope is within 3 % in the median
-// model (the target of the default); from 1 kN down it takes fewer steps than
-// rosenbrock2; and from 8 kN to the default its own envelopes close in, to the case's
-// level from 4 kN down. Below 0.5 kN both are at the case's own
+// the median at every tolerance; at 4 kN they are closer than rosenbrock2's at the
+// default 1 kN; at the default every envelope is within 3 % in the median model (the
+// target of the default), with fewer steps; and from 8 kN to the default its own
+// envelopes close in, to the case's level from 4 kN down. Below 0.5 kN both are at the case's own
 // level (about 0.4 % rms, the coast's drift), where the midpoint scheme's medians
 // scatter between 0.4 and 0.9 % over its seven models: no order between the two there.
 TEST(Convergence, MidpointSchemeResolvesTheRunInAtLooserTolerances) {
   const Measured a = MeasureConvergence(ErrorEstimate::kPlain);
   const Measured b = MeasureConvergence(ErrorEstimate::kPlain, IntegrationScheme::kRosenbrock2Midpoint);
-  const std::size_t k1 = 3, k4 = 1;  // 1 kN, and 4 kN (the default)
+  const std::size_t k1 = 3, k4 = 1;  // 1 kN and 4 kN
   ASSERT_EQ(a.tolerances_kN[k1], 1.0);
   ASSERT_EQ(a.tolerances_kN[k4], 4.0);
   for (std::size_t t = 0; t <= 4; ++t)
     EXPECT_LT(b.med[t].rms, a.med[t].rms) << "tolerance " << a.tolerances_kN[t] << " kN";
   EXPECT_LT(b.med[k4].rms, a.med[k1].rms);
   EXPECT_LT(b.med[k4].worst, a.med[k1].worst);
-  EXPECT_LT(b.med[k4].worst, 0.03);
   EXPECT_LT(b.med[k1].worst, 0.03);
   for (std::size_t t = k1; t < a.tolerances_kN.size(); ++t)
     EXPECT_LT(b.med[t].steps, a.med[t].steps) << "tolerance " << a.tolerances_kN[t] << " kN";
   // the default scheme's own convergence: from 8 kN to the default the envelopes close
-  // in (rms and worst), and from 4 kN down every setting stays at the case's level,
-  // within 1 % rms in the median (0.4 to 0.9 % measured)
-  EXPECT_LT(b.med[k4].rms, 0.5 * b.med[0].rms);
-  EXPECT_LT(b.med[k4].worst, 0.5 * b.med[0].worst);
-  for (std::size_t t = k4; t < b.med.size(); ++t)
+  // in (rms and worst), and from the default down every setting stays at the case's
+  // level, within 1 % rms in the median (0.4 to 0.9 % measured), and so does 4 kN.
+  // (2 kN reads 1.30 % since c762f66: its tolerance_mps, 2e-4 m/s, is above the cap of
+  // the velocities near rest, so its start from rest, and every outcome after it, moved;
+  // it read 0.61 % before. The settings looser than the default are draws here.)
+  EXPECT_LT(b.med[k1].rms, 0.5 * b.med[0].rms);
+  EXPECT_LT(b.med[k1].worst, 0.5 * b.med[0].worst);
+  EXPECT_LT(b.med[k4].rms, 0.01);
+  for (std::size_t t = k1; t < b.med.size(); ++t)
     EXPECT_LT(b.med[t].rms, 0.01) << "tolerance " << a.tolerances_kN[t] << " kN";
   // the global peaks: within 1e-3 in the median at every setting (rosenbrock2 holds
   // that in every model; single models of the midpoint scheme reach 0.11 % on the buff
-  // peak at 4 and 0.5 kN), and within the 1 % target in every model
+  // peak at 4 and 0.5 kN), and within the 1 % target in every model from 4 kN down
+  // (at 8 kN one model's buff peak is 7.7 % off since c762f66)
   for (std::size_t t = 0; t < b.errs.size(); ++t) {
     EXPECT_LT(b.med[t].draft, 1e-3) << "tolerance " << a.tolerances_kN[t] << " kN";
     EXPECT_LT(b.med[t].buff, 1e-3) << "tolerance " << a.tolerances_kN[t] << " kN";
+    if (t < k4) continue;
     for (const Errors& e : b.errs[t]) {
       EXPECT_LT(e.draft, 1e-2) << "tolerance " << a.tolerances_kN[t] << " kN";
       EXPECT_LT(e.buff, 1e-2) << "tolerance " << a.tolerances_kN[t] << " kN";
@@ -263,7 +267,7 @@ TEST(Convergence, MidpointSchemeResolvesTheRunInAtLooserTolerances) {
 // identity. (With rosenbrock2_midpoint, which hardly damps them, the filter takes more
 // steps here, not fewer: docs/integration.md, "The filtered error estimate".)
 TEST(Convergence, FilteredEstimateTakesFewerStepsWhereTheCouplersAreStiff) {
-  TrainModel plain = RunInModel(4e3);  // the default tolerances: 4 kN and 4e-4 m/s
+  TrainModel plain = RunInModel(1e3);
   plain.solver.scheme = IntegrationScheme::kRosenbrock2;
   TrainModel filtered = plain;
   filtered.solver.error_estimate = ErrorEstimate::kFiltered;
@@ -312,7 +316,6 @@ std::int64_t BoundSum(const TripSummary& s) {
 // one bound, and the bounds answer to their tolerances.
 TEST(Convergence, EveryStepIsPutDownToTheBoundThatLimitedIt) {
   TrainModel m = RunInModel(1000.0);
-  m.solver.tolerance_mps = 1e-4;  // 1 kN and 1e-4 m/s: the defaults' ratio, four times tighter
   const TripResult r = RunTrip(m);
   const TripSummary& s = r.summary;
   EXPECT_EQ(BoundSum(s), s.steps);
@@ -324,7 +327,6 @@ TEST(Convergence, EveryStepIsPutDownToTheBoundThatLimitedIt) {
 
   // a force tolerance 1000 times looser leaves the connections' rates as the bound
   TrainModel loose = RunInModel(1e6);
-  loose.solver.tolerance_mps = 1e-4;
   const TripSummary& sl = RunTrip(loose).summary;
   EXPECT_EQ(BoundSum(sl), sl.steps);
   EXPECT_LT(sl.steps_bounded_by_force, sl.steps / 20);

@@ -181,13 +181,12 @@ TEST(Impact, AdaptiveStepConvergesWithTolerance) {
     SCOPED_TRACE(SchemeName(sc));
     std::vector<double> eF, eE;
     std::vector<std::int64_t> steps;
-    for (double tol : {4e-3, 4e-4, 4e-5}) {
+    for (double tol : {1e-3, 1e-4, 1e-5}) {
       TrainModel m = ImpactModel(v0, DraftGearParams{}, 93e3, false, 2e-3);
       m.solver.scheme = sc;
       m.solver.adaptive = true;
-      m.solver.tolerance_mps = tol;
-      m.solver.relative_tolerance = tol / 4;  // the defaults at tol = 4e-4: 4e-4 m/s and 1e-4
-      m.solver.force_tolerance_N = 1e7 * tol;  // the default ratio: 4 kN at 4e-4 m/s
+      m.solver.tolerance_mps = m.solver.relative_tolerance = tol;
+      m.solver.force_tolerance_N = 1e7 * tol;  // the default ratio: 1 kN at 1e-4 m/s
       const TripResult r = RunTrip(m);
       ASSERT_NE(r.status, TripStatus::kDiverged);
       eF.push_back(std::abs(r.summary.max_buff_force_N - ref.summary.max_buff_force_N));
