@@ -490,7 +490,7 @@ def main():
                     'outputs = ["max_buff_force", "max_draft_force", "kinetic", "balance_residual"]\n'
                     '[[parameter]]\npath = "draft_gears.MT2.slack_mm"\nmin = 8.8\nmax = 10.8\n')
         # and the same sweep with the looser tolerances docs/integration.md offers for
-        # whole-trip sweeps that read peaks and energy (not the default), alternating
+        # sweeps that read distributions only (not the default), alternating
         loose = ["--set", 'set=["solver.force_tolerance_kN=2", "solver.tolerance_mps=2e-4"]']
         walls = {"default": [], "loose": []}
         for _ in range(2):

@@ -49,7 +49,8 @@ def main():
     ap.add_argument("--segment", type=float, default=600.0, help="simulated seconds (default 600)")
     ap.add_argument("--draws", type=int, default=12, help="draws in the ensemble (default 12)")
     ap.add_argument("--settings", default="8:8e-4,4:4e-4,2:2e-4,1:1e-4",
-                    help="comma-separated force_tolerance_kN:tolerance_mps pairs (default: 8:8e-4,4:4e-4,2:2e-4,1:1e-4; the default tolerances are 1:1e-4)")
+                    help="comma-separated force_tolerance_kN:tolerance_mps pairs (default %(default)s; "
+                         "the solver's defaults are 1:1e-4)")
     ap.add_argument("--keep", metavar="DIR",
                     help="keep every draw's trip file in DIR (a new directory), as m_F_R_K.h5")
     ap.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",

@@ -147,8 +147,9 @@ struct LoopTable {
   void (*filter_rhs)(std::size_t n, double gh, const double* M, const double* K, const double* ex, const double* ev,
                      double* f, double* r);
   double (*update)(std::size_t n, double h, double b1, double b2, double gh_filter, double tol_v, double rel,
-                   double v_near, double tol_near, const double* k1x, const double* k1v, const double* k2x, const double* k2v, double* ex,
-                   const double* ev, double* ratio, double* x_start, double* x, double* v);
+                   double v_near, double tol_near, const double* k1x, const double* k1v, const double* k2x,
+                   const double* k2v, double* ex, const double* ev, double* ratio, double* x_start, double* x,
+                   double* v);
   void (*turns)(std::size_t nc, const double* v_prev, const double* rate, double* flags);
   void (*envelopes)(std::size_t nc, const double* force, const double* defl, double* f_hi, double* f_lo,
                     double* d_hi, double* d_lo, double* f_prev, double* hi, double* lo);

@@ -132,8 +132,7 @@ double StepRos2(const TrainModel& m, TrainState& s, Workspace& ws, double h, con
   // held to a tenth of the band (docs/integration.md, "Error control")
   const double v_near = 10.0 * o.rest_speed_mps, tol_near = std::min(tol_v, 0.1 * o.rest_speed_mps);
   const double err_v = loops.update(n, h, method.b1, method.b2, gh_filter, tol_v, o.relative_tolerance, v_near,
-                                    tol_near, k1x, k1v,
-                                    k2x, k2v, ex, ev, ratio, x_start, s.x.data(), s.v.data());
+                                    tol_near, k1x, k1v, k2x, k2v, ex, ev, ratio, x_start, s.x.data(), s.v.data());
   double err_f = 0.0, err_r = 0.0;
   // the connections
   const double* x = s.x.data();

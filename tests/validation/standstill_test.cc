@@ -89,16 +89,16 @@ TEST(Standstill, ReleasedBelowTheStartingResistanceStaysAtRest) {
 // and the whole train ran away down the 3 per mille grade (658 m by 400 s at 4e-4).
 TEST(Standstill, StickDecisionDoesNotDependOnTheVelocityTolerance) {
   for (const char* tol : {"2e-4", "1e-3", "1e-2"}) {
+    const std::vector<std::string> loose = {std::string("solver.tolerance_mps=") + tol, "solver.force_tolerance_kN=8"};
     testing::Recorder rec;
-    const TripResult r =
-        StopOnGrade(-3.0, 100.0, rec, {std::string("solver.tolerance_mps=") + tol, "solver.force_tolerance_kN=8"});
+    const TripResult r = StopOnGrade(-3.0, 100.0, rec, loose);
     ASSERT_NE(r.status, TripStatus::kDiverged) << r.message;
     ASSERT_EQ(rec.t.size(), 401u);
     EXPECT_LT(LargestMove(rec, 100, 400), 1e-3) << "tolerance_mps " << tol;
     for (double v : rec.v[400]) EXPECT_EQ(v, 0.0) << "tolerance_mps " << tol;
     // and on the steeper grade it still starts
     testing::Recorder rec5;
-    StopOnGrade(-5.0, 100.0, rec5, {std::string("solver.tolerance_mps=") + tol, "solver.force_tolerance_kN=8"});
+    StopOnGrade(-5.0, 100.0, rec5, loose);
     for (double v : rec5.v[400]) EXPECT_GT(v, 1.0) << "tolerance_mps " << tol;
   }
 }
