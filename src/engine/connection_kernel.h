@@ -20,6 +20,8 @@ struct SidePointers {
 struct BatchPointers {
   SidePointers draft, buff;
   const double *weight_offset, *weight_scale, *band_top, *v0, *weight_slope, *table;
+  const double *cubic, *band_width;  // the cubic shape of the branch weight (ConnectionBatch)
+  bool any_cubic;
 };
 
 // Eq. (1) of [Wu2014] on connections [0, n - n % 4), four at a time: F and, when

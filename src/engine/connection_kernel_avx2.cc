@@ -40,6 +40,7 @@ std::size_t Pass(const BatchPointers& b, std::size_t n, const double* delta, con
   const SidePointers& D = b.draft;
   const SidePointers& B = b.buff;
   const Vd zero = Splat(0.0), one = Splat(1.0), minus_one = Splat(-1.0);
+  const Vd two = Splat(2.0), three = Splat(3.0), twelve = Splat(12.0);
   const std::size_t end = n - n % kLanes;
   for (std::size_t i = 0; i < end; i += kLanes) {
     const Vd dl = Load(delta + i), dd = Load(rate + i);
@@ -56,7 +57,20 @@ std::size_t Pass(const BatchPointers& b, std::size_t n, const double* delta, con
     Vd w = Load(b.weight_offset + i) + scale * q / v0;
     w = w > one ? one : w;
     w = w < minus_one ? minus_one : w;
-    const Vd dw_dq = (q < Load(b.band_top + i)) & (q > -v0) ? Load(b.weight_slope + i) : zero;  // scale / v0
+    const Vd top = Load(b.band_top + i);
+    const Vm in_band = (q < top) & (q > -v0);
+    Vd dw_dq = in_band ? Load(b.weight_slope + i) : zero;  // scale / v0
+    if (b.any_cubic) {
+      // the cubic shape (Weight): the smoothstep of t = (q + v0) / width within the band
+      const Vd width = Load(b.band_width + i);
+      const Vd t = (q + v0) / width;
+      Vd wc = minus_one + two * (t * t * (three - two * t));
+      wc = q >= top ? one : (q <= -v0 ? minus_one : wc);
+      const Vd slope_c = in_band ? twelve * t * (one - t) / width : zero;
+      const Vm cubic = Load(b.cubic + i) != zero;
+      w = cubic ? wc : w;
+      dw_dq = cubic ? slope_c : dw_dq;
+    }
     // spring F_s (Spring): preload ramp, power-law spring, saturation at full travel
     const Vd u = d - slack;
     const Vd e = pick(D.engagement, B.engagement);

@@ -60,6 +60,7 @@ ConnectionConstants DeriveConnection(const DraftGearParams& p) {
   c.buff = DeriveSide(p.buff);
   c.model = p.model;
   c.smoothing = p.smoothing;
+  c.smoothing_shape = p.smoothing_shape;
   c.smoothing_velocity_mps = p.smoothing_velocity_mps;
   for (auto [k, side, sign] : {std::tuple{&c.draft, &p.draft, 1.0}, std::tuple{&c.buff, &p.buff, -1.0}}) {
     if (p.model == DraftGearModel::kLookupTable && !side->loading_table.empty() && !side->unloading_table.empty())
@@ -123,9 +124,20 @@ inline double Friction(const SideConstants& k, double speed_mps, double& slope) 
   return k.mu_kinetic + k.mu_drop * ex;
 }
 
-inline double Weight(Smoothing smoothing, double v0, double q, double& slope) {
+inline double Weight(Smoothing smoothing, SmoothingShape shape, double v0, double q, double& slope) {
   // Transitional characteristic of Fig. 4 of [Wu2014].
   slope = 0.0;
+  if (shape == SmoothingShape::kCubic) {
+    // the same band with a smoothstep in place of the line: w and dw/dq continuous
+    const bool improved = smoothing == Smoothing::kImproved;
+    const double top = improved ? 0.0 : v0;
+    if (q >= top) return 1.0;
+    if (q <= -v0) return -1.0;
+    const double width = improved ? v0 : 2.0 * v0;
+    const double t = (q + v0) / width;
+    slope = 12.0 * t * (1.0 - t) / width;  // d/dq of -1 + 2 t^2 (3 - 2 t)
+    return -1.0 + 2.0 * (t * t * (3.0 - 2.0 * t));
+  }
   if (smoothing == Smoothing::kImproved) {
     // band [-v0, 0]: loading keeps full friction up to q = 0
     if (q >= 0.0) return 1.0;
@@ -142,15 +154,16 @@ inline double Weight(Smoothing smoothing, double v0, double q, double& slope) {
 
 // Eq. (1) of [Wu2014] (or the table model) on the side k of the connection, the one
 // delta loads (p supplies the tables of the look-up-table model).
-inline ConnectionForce Connection(const SideConstants& k, DraftGearModel model, Smoothing smoothing, double v0,
-                                  const DraftGearParams& p, double delta, double delta_dot) {
+inline ConnectionForce Connection(const SideConstants& k, DraftGearModel model, Smoothing smoothing,
+                                  SmoothingShape shape, double v0, const DraftGearParams& p, double delta,
+                                  double delta_dot) {
   ConnectionForce out;
   const double s = delta >= 0.0 ? 1.0 : -1.0;
   const double d = std::abs(delta);
   if (d <= k.slack_m) return out;  // inside the slack: no force
   const double q = s * delta_dot;    // loading velocity, > 0 when |delta| grows
   double dw_dq = 0.0;
-  const double w = Weight(smoothing, v0, q, dw_dq);
+  const double w = Weight(smoothing, shape, v0, q, dw_dq);
 
   if (model == DraftGearModel::kLookupTable) {
     const GearSide& side = SideOf(p, delta);
@@ -253,25 +266,25 @@ double FrictionCoefficient(const GearSide& s, double speed_mps, double* slope) {
   return mu;
 }
 
-double BranchWeight(Smoothing smoothing, double v0, double q, double* slope) {
+double BranchWeight(Smoothing smoothing, double v0, double q, double* slope, SmoothingShape shape) {
   // Transitional characteristic of Fig. 4 of [Wu2014].
   double dw = 0.0;
-  const double w = Weight(smoothing, v0, q, dw);
+  const double w = Weight(smoothing, shape, v0, q, dw);
   if (slope) *slope = dw;
   return w;
 }
 
 ConnectionForce EvaluateConnection(const DraftGearParams& p, double delta, double delta_dot) {
   // Eq. (1) of [Wu2014] with the constants of the side delta loads
-  return Connection(DeriveSide(SideOf(p, delta)), p.model, p.smoothing, p.smoothing_velocity_mps, p, delta,
-                    delta_dot);
+  return Connection(DeriveSide(SideOf(p, delta)), p.model, p.smoothing, p.smoothing_shape, p.smoothing_velocity_mps,
+                    p, delta, delta_dot);
 }
 
 ConnectionForce EvaluateConnection(const ConnectionConstants& c, const DraftGearParams& p, double delta,
                                    double delta_dot) {
   // Eq. (1) of [Wu2014] with precomputed constants
-  return Connection(delta >= 0.0 ? c.draft : c.buff, c.model, c.smoothing, c.smoothing_velocity_mps, p, delta,
-                    delta_dot);
+  return Connection(delta >= 0.0 ? c.draft : c.buff, c.model, c.smoothing, c.smoothing_shape,
+                    c.smoothing_velocity_mps, p, delta, delta_dot);
 }
 
 void EvaluateConnections(const ConnectionConstants* c, const DraftGearParams* p, std::size_t nc, const double* delta,
@@ -279,8 +292,8 @@ void EvaluateConnections(const ConnectionConstants* c, const DraftGearParams* p,
   // Eq. (1) of [Wu2014] for every connection
   auto one = [&](std::size_t i) {
     const ConnectionConstants& ci = c[i];
-    return Connection(delta[i] >= 0.0 ? ci.draft : ci.buff, ci.model, ci.smoothing, ci.smoothing_velocity_mps, p[i],
-                      delta[i], delta_dot[i]);
+    return Connection(delta[i] >= 0.0 ? ci.draft : ci.buff, ci.model, ci.smoothing, ci.smoothing_shape,
+                      ci.smoothing_velocity_mps, p[i], delta[i], delta_dot[i]);
   };
   if (!dF_ddelta && !dF_dvelocity) {
     // forces only: the compiler drops the derivative arithmetic (F is the same)

@@ -17,6 +17,14 @@
 //  * improved smoothing (Fig. 4 of [Wu2014], after Qi et al. [10]): the band is
 //    [-v0, 0] on the unloading side, so loading always sees full friction;
 //  * traditional smoothing: the band is [-v0, v0] around zero.
+// Within the band w follows one of two shapes:
+//  * linear (Fig. 4 of [Wu2014]): a straight line, with corners at both ends of the
+//    band where dw/dq jumps between 0 and its slope;
+//  * cubic: the smoothstep -1 + 2 t^2 (3 - 2 t) of t = (q - q_lo) / (q_hi - q_lo),
+//    the same band and end values with dw/dq continuous (zero at both ends). Not of
+//    [Wu2014]: an option that takes the corners out of the force, which a
+//    second-order integrator otherwise resolves with short steps
+//    (docs/performance.md, item 17).
 //
 // Validated (tests/engine/draft_gear_test.cc): hysteresis loop areas are >= 0,
 // loading >= unloading at equal deflection, the stored-energy function is the
@@ -32,6 +40,7 @@ namespace haulsim {
 
 enum class DraftGearModel { kWedgeSpring, kLookupTable };
 enum class Smoothing { kImproved, kTraditional };
+enum class SmoothingShape { kLinear, kCubic };
 
 // One side (draft or buff) of a connection. All SI.
 struct GearSide {
@@ -56,6 +65,7 @@ struct GearSide {
 struct DraftGearParams {
   DraftGearModel model = DraftGearModel::kWedgeSpring;
   Smoothing smoothing = Smoothing::kImproved;
+  SmoothingShape smoothing_shape = SmoothingShape::kLinear;
   double smoothing_velocity_mps = 0.01;  // v0
   // Total free slack of the connection and the share of it on the draft side; the
   // sides' slack_m follow from these (SplitSlack).
@@ -106,6 +116,7 @@ struct ConnectionConstants {
   SideConstants draft, buff;
   DraftGearModel model = DraftGearModel::kWedgeSpring;
   Smoothing smoothing = Smoothing::kImproved;
+  SmoothingShape smoothing_shape = SmoothingShape::kLinear;
   double smoothing_velocity_mps = 0.01;  // v0
 };
 
@@ -123,8 +134,10 @@ double StoredEnergy(const DraftGearParams& p, double delta_m);
 // Friction coefficient mu(|v|).
 double FrictionCoefficient(const GearSide& s, double speed_mps, double* slope = nullptr);
 // Branch weight w in [-1, 1]: +1 fully loading, -1 fully unloading, as a function of
-// q = d|delta|/dt (the loading velocity) and the smoothing approach; dw/dq in *slope.
-double BranchWeight(Smoothing smoothing, double v0, double q_mps, double* slope = nullptr);
+// q = d|delta|/dt (the loading velocity), the smoothing approach and the shape of w
+// within the band; dw/dq in *slope.
+double BranchWeight(Smoothing smoothing, double v0, double q_mps, double* slope = nullptr,
+                    SmoothingShape shape = SmoothingShape::kLinear);
 
 // Region of the characteristic that deflection delta lies in, signed by the side
 // (+ draft, - buff): 0 inside the slack, 1 on the preload ramp, 2 on the spring (or

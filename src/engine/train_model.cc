@@ -176,7 +176,8 @@ bool SameRecord(const ConnectionConstants& c, const DraftGearParams& p) {
            k.tan_wedge_angle == s.tan_wedge_angle && k.mu_kinetic == s.mu_kinetic &&
            k.mu_drop == s.mu_static - s.mu_kinetic && k.stribeck_velocity_mps == s.stribeck_velocity_mps;
   };
-  return c.model == p.model && c.smoothing == p.smoothing && c.smoothing_velocity_mps == p.smoothing_velocity_mps &&
+  return c.model == p.model && c.smoothing == p.smoothing && c.smoothing_shape == p.smoothing_shape &&
+         c.smoothing_velocity_mps == p.smoothing_velocity_mps &&
          same(c.draft, p.draft) && same(c.buff, p.buff);
 }
 

@@ -135,6 +135,8 @@ DraftGearParams ReadDraftGear(Reader r) {
   g.smoothing = r.Str("smoothing", "improved", {"improved", "traditional"}) == "traditional"
                     ? Smoothing::kTraditional
                     : Smoothing::kImproved;
+  g.smoothing_shape = r.Str("smoothing_shape", "linear", {"linear", "cubic"}) == "cubic" ? SmoothingShape::kCubic
+                                                                                        : SmoothingShape::kLinear;
   ReadBound(r, "draft_gears", "", [&g](const Binding& b, double si) { b.set_gear(g, si); });
   ReadGearSide(r.Sub("draft"), g, "draft");
   ReadGearSide(r.Sub("buff"), g, "buff");

@@ -44,6 +44,7 @@ std::vector<DraftGearParams> Gears() {
     p.slack_draft_fraction = 0.3 + 0.03 * k;
     SplitSlack(p);
     p.smoothing = k % 3 == 1 ? Smoothing::kTraditional : Smoothing::kImproved;
+    p.smoothing_shape = k % 4 == 2 || k == 7 ? SmoothingShape::kCubic : SmoothingShape::kLinear;
     p.smoothing_velocity_mps = 0.005 + 0.002 * k;
     p.draft.preload_N = 150e3 + 10e3 * k;
     p.buff.preload_N = 250e3 - 5e3 * k;
@@ -87,7 +88,8 @@ TEST(ConnectionBatch, EveryKernelGivesEquationOneToTheBit) {
   }
   std::vector<double> rates = {0.0, -0.0, 1e-6, -1e-6, 0.004, -0.004, 0.05, -0.05, 0.6, -0.6, 3.0, -3.0};
   for (const ConnectionConstants& k : c)
-    for (double v : {k.smoothing_velocity_mps, -k.smoothing_velocity_mps, 0.5 * k.smoothing_velocity_mps})
+    for (double v : {k.smoothing_velocity_mps, -k.smoothing_velocity_mps, 0.5 * k.smoothing_velocity_mps,
+                     -0.5 * k.smoothing_velocity_mps, -0.9 * k.smoothing_velocity_mps, -0.1 * k.smoothing_velocity_mps})
       rates.push_back(v);
 
   std::vector<double> delta(n), rate(n), ex(n);
