@@ -49,6 +49,11 @@ TEST(Scenario, SetOverridesAnyScalarByPath) {
   const Scenario ros2 = LoadScenario(kImpact, {{"solver.scheme=rosenbrock2"}});
   EXPECT_EQ(ros2.model.solver.scheme, IntegrationScheme::kRosenbrock2);
   EXPECT_EQ(LoadScenario(kImpact).model.solver.scheme, IntegrationScheme::kRosenbrock2Midpoint);  // the default
+  // the branch weight's shape: linear by default, cubic on request, on every connection
+  EXPECT_EQ(LoadScenario(kImpact).model.connections[0].smoothing_shape, SmoothingShape::kLinear);
+  const Scenario cubic = LoadScenario(kImpact, {{"draft_gears.MT2.smoothing_shape=cubic"}});
+  EXPECT_EQ(cubic.model.connections[0].smoothing_shape, SmoothingShape::kCubic);
+  EXPECT_NE(cubic.resolved_toml.find("smoothing_shape = \"cubic\""), std::string::npos);
 }
 
 TEST(Scenario, ResolvedConfigReadsBackToTheSameModel) {
@@ -78,6 +83,10 @@ TEST(Scenario, ErrorsNameKeyValueAndAllowedRange) {
   EXPECT_NE(e.find("solver.error_estimate"), std::string::npos) << e;
   EXPECT_NE(e.find("smooth"), std::string::npos) << e;
   EXPECT_NE(e.find("\"filtered\""), std::string::npos) << e;
+  e = Error(kImpact, {"draft_gears.MT2.smoothing_shape=quintic"});
+  EXPECT_NE(e.find("draft_gears.MT2.smoothing_shape"), std::string::npos) << e;
+  EXPECT_NE(e.find("quintic"), std::string::npos) << e;
+  EXPECT_NE(e.find("\"linear\", \"cubic\""), std::string::npos) << e;
   e = Error(kImpact, {"consist.layout=2*C99"});
   EXPECT_NE(e.find("unknown vehicle type 'C99'"), std::string::npos) << e;
   e = Error(kImpact, {"route.file=missing.csv"});

@@ -34,17 +34,22 @@ TEST(Impact, ConservesMomentum) {
 TEST(Impact, EnergyLedgerCloses) {
   for (IntegrationScheme sc : {IntegrationScheme::kRosenbrock2, IntegrationScheme::kRosenbrock2Midpoint}) {
     for (bool resistance : {false, true}) {
-      TrainModel m = ImpactModel(units::KmhToMps(6.0), DraftGearParams{}, 93e3, resistance);
-      m.solver.scheme = sc;
-      const TripResult r = RunTrip(m);
-      ASSERT_NE(r.status, TripStatus::kDiverged) << r.message;
-      const EnergyLedger& e = r.energy;
-      EXPECT_LT(std::abs(e.balance_residual), 1e-3 * e.LargestComponent()) << SchemeName(sc);
-      // the gears dissipate energy and the kinetic energy falls
-      EXPECT_GT(e.draft_gear, 0.0);
-      EXPECT_LT(e.kinetic, 0.0);
-      if (resistance) {
-        EXPECT_GT(e.propulsion_resistance, 0.0);
+      for (SmoothingShape shape : {SmoothingShape::kLinear, SmoothingShape::kCubic}) {
+        DraftGearParams gear;
+        gear.smoothing_shape = shape;
+        TrainModel m = ImpactModel(units::KmhToMps(6.0), gear, 93e3, resistance);
+        m.solver.scheme = sc;
+        const TripResult r = RunTrip(m);
+        ASSERT_NE(r.status, TripStatus::kDiverged) << r.message;
+        const EnergyLedger& e = r.energy;
+        EXPECT_LT(std::abs(e.balance_residual), 1e-3 * e.LargestComponent())
+            << SchemeName(sc) << (shape == SmoothingShape::kCubic ? ", cubic shape" : "");
+        // the gears dissipate energy and the kinetic energy falls
+        EXPECT_GT(e.draft_gear, 0.0);
+        EXPECT_LT(e.kinetic, 0.0);
+        if (resistance) {
+          EXPECT_GT(e.propulsion_resistance, 0.0);
+        }
       }
     }
   }
@@ -121,13 +126,17 @@ TEST(Impact, Ros2DampsALinearOscillatorByItsStabilityFunction) {
 
 TEST(Impact, ImprovedSmoothingPeakAtLeastTraditional) {
   for (double v_kmh : {5.0, 6.0, 7.0}) {
-    DraftGearParams improved, traditional;
-    traditional.smoothing = Smoothing::kTraditional;
-    for (double v0 : {0.01, 0.05}) {
-      improved.smoothing_velocity_mps = traditional.smoothing_velocity_mps = v0;
-      const TripResult a = RunTrip(ImpactModel(units::KmhToMps(v_kmh), improved));
-      const TripResult b = RunTrip(ImpactModel(units::KmhToMps(v_kmh), traditional));
-      EXPECT_GE(a.summary.max_buff_force_N, b.summary.max_buff_force_N) << v_kmh << " km/h, v0 " << v0;
+    for (SmoothingShape shape : {SmoothingShape::kLinear, SmoothingShape::kCubic}) {
+      DraftGearParams improved, traditional;
+      traditional.smoothing = Smoothing::kTraditional;
+      improved.smoothing_shape = traditional.smoothing_shape = shape;
+      for (double v0 : {0.01, 0.05}) {
+        improved.smoothing_velocity_mps = traditional.smoothing_velocity_mps = v0;
+        const TripResult a = RunTrip(ImpactModel(units::KmhToMps(v_kmh), improved));
+        const TripResult b = RunTrip(ImpactModel(units::KmhToMps(v_kmh), traditional));
+        EXPECT_GE(a.summary.max_buff_force_N, b.summary.max_buff_force_N)
+            << v_kmh << " km/h, v0 " << v0 << (shape == SmoothingShape::kCubic ? ", cubic shape" : "");
+      }
     }
   }
 }
