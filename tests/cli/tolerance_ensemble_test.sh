@@ -106,7 +106,63 @@ print("ok: --scheme ran the draws with rosenbrock2 against the cached references
 sys.exit(0 if ok else 1)
 PYEOF
 
+# --model-set: the references again with a change of the model, on the same controls,
+# and the difference of the median trips; the figures recomputed from the cached files
+"$PY" "$TE" "$TMP/build" --segment 40 --draws 4 --settings none \
+  --model-set 'draft_gears.MT2.smoothing_shape=cubic' > "$TMP/out_m.txt" 2> "$TMP/err_m.txt"
+rc=$?
+[ $rc -eq 0 ] && pass "--model-set: exit 0" || { bad "--model-set: exit $rc"; cat "$TMP/err_m.txt"; }
+cat "$TMP/out_m.txt"
+"$PY" - "$TMP/build/bench_cache" "$TMP/out_m.txt" << 'PYEOF' || fail=1
+import glob, re, sys
+import h5py, numpy as np
+cache, out = sys.argv[1], open(sys.argv[2]).read()
+ok = True
+def toml(p):
+    t = h5py.File(p).attrs["scenario_resolved_toml"]
+    return t.decode() if isinstance(t, bytes) else str(t)
+refs = sorted(glob.glob(f"{cache}/reference_40s*.h5"))
+changed = [p for p in refs if 'smoothing_shape = "cubic"' in toml(p)]
+plain = [p for p in refs if p not in changed]
+if len(changed) != 4 or len(plain) != 4:
+    print(f"FAIL: {len(changed)} references with the change and {len(plain)} without, expected 4 and 4"); sys.exit(1)
+def draw(p):
+    m = re.search(r"_draw(\d+)_", p)
+    return int(m.group(1)) if m else 0
+changed.sort(key=draw); plain.sort(key=draw)
+for k in range(4):
+    a = h5py.File(plain[k])["train/mass"][:]
+    b = h5py.File(changed[k])["train/mass"][:]
+    if not np.array_equal(a, b):
+        print(f"FAIL: draw {k}: the changed reference has other masses"); ok = False
+def med(paths, key):
+    return float(np.median([float(h5py.File(p)[key][()]) for p in paths]))
+for name, key in (("peak draft", "summary/max_draft_force"), ("peak buff", "summary/max_buff_force"),
+                  ("draft-gear dissipation", "energy/draft_gear")):
+    want = 100 * (med(changed, key) - med(plain, key)) / max(abs(med(plain, key)), 1e3)
+    line = next((l for l in out.splitlines() if l.startswith(name + " ")), "")
+    got = line[len(name):].split()
+    if not got or got[0] != f"{want:+.3f}":
+        print(f"FAIL: {name}: line {line!r}, expected {want:+.3f} %"); ok = False
+    # the resolution as set: the even draws' median against the odd draws'
+    even, odd = med(plain[0::2], key), med(plain[1::2], key)
+    res = 100 * abs(even - odd) / max(abs(odd), 1e3)
+    if len(got) < 3 or got[2] != f"{res:.3f}":
+        print(f"FAIL: {name}: resolution in {line!r}, expected {res:.3f} %"); ok = False
+if "model change: draft_gears.MT2.smoothing_shape=cubic" not in out:
+    print("FAIL: the table does not name the change"); ok = False
+print("ok: --model-set's references and figures match the files" if ok else "")
+sys.exit(0 if ok else 1)
+PYEOF
+
 # refusals: non-zero exit, naming what is wrong
+"$PY" "$TE" "$TMP/build" --settings none > /dev/null 2> "$TMP/e5.txt"; rc=$?
+[ $rc -ne 0 ] && grep -q -- "--settings none" "$TMP/e5.txt" && pass "--settings none without --model-set refused" \
+  || { bad "--settings none: exit $rc"; cat "$TMP/e5.txt"; }
+"$PY" "$TE" "$TMP/build" --draws 3 --model-set 'draft_gears.MT2.smoothing_shape=cubic' > /dev/null 2> "$TMP/e6.txt"
+rc=$?
+[ $rc -ne 0 ] && grep -q -- "4 draws or more" "$TMP/e6.txt" && pass "--model-set with 3 draws refused" \
+  || { bad "--model-set, 3 draws: exit $rc"; cat "$TMP/e6.txt"; }
 "$PY" "$TE" "$TMP/build" --keep "$TMP/keep" > /dev/null 2> "$TMP/e3.txt"; rc=$?
 [ $rc -ne 0 ] && grep -q "already exists" "$TMP/e3.txt" && pass "--keep of an existing directory refused" \
   || { bad "--keep existing: exit $rc"; cat "$TMP/e3.txt"; }
