@@ -125,30 +125,24 @@ inline double Friction(const SideConstants& k, double speed_mps, double& slope) 
 }
 
 inline double Weight(Smoothing smoothing, SmoothingShape shape, double v0, double q, double& slope) {
-  // Transitional characteristic of Fig. 4 of [Wu2014].
+  // Transitional characteristic of Fig. 4 of [Wu2014]: the band [-v0, 0] (improved:
+  // loading keeps full friction up to q = 0) or [-v0, v0] (traditional)
   slope = 0.0;
+  const bool improved = smoothing == Smoothing::kImproved;
+  if (q >= (improved ? 0.0 : v0)) return 1.0;
+  if (q <= -v0) return -1.0;
   if (shape == SmoothingShape::kCubic) {
     // the same band with a smoothstep in place of the line: w and dw/dq continuous
-    const bool improved = smoothing == Smoothing::kImproved;
-    const double top = improved ? 0.0 : v0;
-    if (q >= top) return 1.0;
-    if (q <= -v0) return -1.0;
     const double width = improved ? v0 : 2.0 * v0;
     const double t = (q + v0) / width;
     slope = 12.0 * t * (1.0 - t) / width;  // d/dq of -1 + 2 t^2 (3 - 2 t)
     return -1.0 + 2.0 * (t * t * (3.0 - 2.0 * t));
   }
-  if (smoothing == Smoothing::kImproved) {
-    // band [-v0, 0]: loading keeps full friction up to q = 0
-    if (q >= 0.0) return 1.0;
-    if (q <= -v0) return -1.0;
+  if (improved) {
     slope = 2.0 / v0;
     return 1.0 + 2.0 * q / v0;
   }
-  // band [-v0, v0]: linear through zero
-  if (q >= v0) return 1.0;
-  if (q <= -v0) return -1.0;
-  slope = 1.0 / v0;
+  slope = 1.0 / v0;  // linear through zero
   return q / v0;
 }
 
