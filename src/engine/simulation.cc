@@ -325,8 +325,9 @@ class TripLoop {
   TripResult Run();
 
  private:
-  // forces (with the Jacobian) at the current state
-  void EvaluateAtState() { EvaluateForces(m_, s_, s_.x.data(), s_.v.data(), s_.t_s, ws_, true); }
+  // forces at the current state, with the Jacobian for the Rosenbrock schemes (the
+  // only ones that read it: the fixed-step baselines are not charged for it)
+  void EvaluateAtState() { EvaluateForces(m_, s_, s_.x.data(), s_.v.data(), s_.t_s, ws_, IsRosenbrock(so_.scheme)); }
 
   bool StickSlip();
   void SetControls();
