@@ -47,7 +47,6 @@ ConnectionBatch DeriveConnectionBatch(const std::vector<ConnectionConstants>& c)
     b.weight_slope_per_mps.push_back(b.weight_scale.back() / k.smoothing_velocity_mps);  // Weight's slope
     const bool cubic = k.smoothing_shape == SmoothingShape::kCubic;
     b.cubic.push_back(cubic ? 1.0 : 0.0);
-    b.band_width_mps.push_back(improved ? k.smoothing_velocity_mps : 2.0 * k.smoothing_velocity_mps);
     b.any_cubic = b.any_cubic || cubic;
     b.table.push_back(k.model == DraftGearModel::kLookupTable ? 1.0 : 0.0);
     const bool exact = k.draft.exponent_kind != 0 && k.buff.exponent_kind != 0;
@@ -81,7 +80,7 @@ kernel::SidePointers Pointers(const ConnectionBatch::Side& x) {
 kernel::BatchPointers KernelPointers(const ConnectionBatch& b) {
   return {Pointers(b.draft),      Pointers(b.buff),  b.weight_offset.data(), b.weight_scale.data(),
           b.band_top_mps.data(), b.v0_mps.data(), b.weight_slope_per_mps.data(), b.table.data(),
-          b.cubic.data(),        b.band_width_mps.data(), b.any_cubic};
+          b.cubic.data(),        b.any_cubic};
 }
 
 namespace {

@@ -36,9 +36,9 @@ struct ConnectionBatch {
   // band_top 0; traditional: offset 0, scale 1, band_top v0.
   std::vector<double> weight_offset, weight_scale, band_top_mps, v0_mps;
   std::vector<double> weight_slope_per_mps;  // scale / v0, divided once here
-  // The cubic shape (SmoothingShape::kCubic): 1 where the connection has it, and the
-  // band's width (v0 improved, 2 v0 traditional); any_cubic when one connection has it.
-  std::vector<double> cubic, band_width_mps;
+  // The cubic shape (SmoothingShape::kCubic): 1 where the connection has it;
+  // any_cubic when one connection has it. (The band's width is band_top + v0.)
+  std::vector<double> cubic;
   bool any_cubic = false;
   std::vector<double> table;        // 1 for a look-up-table gear (its regions differ)
   std::vector<std::size_t> scalar;  // connections evaluated one by one

@@ -20,7 +20,7 @@ struct SidePointers {
 struct BatchPointers {
   SidePointers draft, buff;
   const double *weight_offset, *weight_scale, *band_top, *v0, *weight_slope, *table;
-  const double *cubic, *band_width;  // the cubic shape of the branch weight (ConnectionBatch)
+  const double* cubic;  // the cubic shape of the branch weight (ConnectionBatch)
   bool any_cubic;
 };
 

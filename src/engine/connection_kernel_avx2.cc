@@ -62,7 +62,7 @@ std::size_t Pass(const BatchPointers& b, std::size_t n, const double* delta, con
     Vd dw_dq = in_band ? Load(b.weight_slope + i) : zero;  // scale / v0
     if (b.any_cubic) {
       // the cubic shape (Weight): the smoothstep of t = (q + v0) / width within the band
-      const Vd width = Load(b.band_width + i);
+      const Vd width = top + v0;  // v0 or 2 v0, exactly (Weight's width)
       const Vd t = (q + v0) / width;
       Vd wc = minus_one + two * (t * t * (three - two * t));
       wc = q >= top ? one : (q <= -v0 ? minus_one : wc);
